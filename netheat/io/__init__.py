@@ -1,0 +1,87 @@
+"""Readers and writers of packings and results.
+
+``read_packing`` picks the reader from the extension or the first line: LAMMPS dumps and data files use
+netheat's own float64 parsers; anything else goes through MDAnalysis (float32, with a warning).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from ..errors import InputError
+from ._common import atomic_write_text, read_sidecar, sidecar_path, write_sidecar
+from .lammps_data import read_data, write_data
+from .lammps_dump import dump_frames, format_dump, read_dump, write_dump
+from .mdanalysis import Float32Warning, read_mdanalysis
+
+DUMP_EXT = (".dump", ".lammpstrj", ".lammpsdump")
+DATA_EXT = (".data", ".lmp", ".lammps")
+
+
+def sniff_format(path) -> str:
+    """'dump', 'data' or 'mdanalysis' for a file, from its extension or its first line."""
+    p = Path(path)
+    suf = p.suffix.lower()
+    if suf in DUMP_EXT:
+        return "dump"
+    if suf in DATA_EXT:
+        return "data"
+    try:
+        with open(p) as fh:
+            first = fh.readline()
+            second = fh.readline() + fh.readline() + fh.readline()
+    except FileNotFoundError:
+        raise InputError("no such file", field="path", path=p) from None
+    except (OSError, UnicodeDecodeError):
+        return "mdanalysis"
+    if first.startswith("ITEM: TIMESTEP"):
+        return "dump"
+    if "atoms" in second and "LAMMPS" in first.upper():
+        return "data"
+    return "mdanalysis"
+
+
+def read_packing(path, format=None, frame=-1, max_overlap=None, **kwargs):
+    """Read a packing file.
+
+    Parameters
+    ----------
+    path : str or Path
+    format : {'dump', 'data'} or an MDAnalysis format name, optional
+        Default: from the extension or the first line.
+    frame : int
+        Dump frame (default the last).
+    max_overlap : float, optional
+        Overlap bound for :class:`~netheat.Packing` validation.
+    **kwargs
+        Passed to the MDAnalysis reader (``radius``, ``length_scale``, ``periodic``).
+
+    Examples
+    --------
+    >>> import tempfile, os, netheat as nh
+    >>> p = nh.write_packing(nh.gallery.simple_cubic((3, 3, 3), 1e-3), os.path.join(tempfile.mkdtemp(), "c.dump"))
+    >>> nh.read_packing(p).n_grains
+    27
+    """
+    fmt = format or sniff_format(path)
+    if fmt == "dump":
+        return read_dump(path, frame=frame, max_overlap=max_overlap)
+    if fmt == "data":
+        return read_data(path, periodic=kwargs.pop("periodic", None), max_overlap=max_overlap)
+    return read_mdanalysis(path, format=None if fmt == "mdanalysis" else fmt, max_overlap=max_overlap, **kwargs)
+
+
+def write_packing(packing, path, overwrite=False, **kwargs):
+    """Write a packing losslessly (%.17g): a LAMMPS data file for .data/.lmp, otherwise a LAMMPS dump.
+
+    The container, walls and metadata go into the JSON sidecar ``PATH.json``. Writes are atomic and refuse to
+    replace an existing file unless ``overwrite=True``.
+    """
+    if Path(path).suffix.lower() in DATA_EXT:
+        return write_data(packing, path, overwrite=overwrite, **kwargs)
+    return write_dump(packing, path, overwrite=overwrite, **kwargs)
+
+
+__all__ = ["read_packing", "write_packing", "read_dump", "write_dump", "read_data", "write_data",
+           "read_mdanalysis", "dump_frames", "format_dump", "sniff_format", "sidecar_path", "read_sidecar",
+           "write_sidecar", "atomic_write_text", "Float32Warning"]

@@ -1,0 +1,217 @@
+"""Solids and gases with their sources (paper Table 1, Sec. 3; validation-data.md section 5).
+
+Units are SI throughout: W/m/K, Pa, kg/mol, kg/m^3, K.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, replace
+from typing import Callable
+
+import numpy as np
+
+from .errors import InputError
+
+#: Boltzmann constant [J/K].
+K_B = 1.380649e-23
+
+
+def _positive(name, value, allow_zero=False):
+    v = float(value)
+    if not np.isfinite(v) or v < 0 or (v == 0 and not allow_zero):
+        raise InputError(f"{name} must be {'non-negative' if allow_zero else 'positive'} and finite, got {value!r}",
+                         field=name, value=value)
+    return v
+
+
+@dataclass(frozen=True)
+class Solid:
+    """A grain material.
+
+    Parameters
+    ----------
+    k : float
+        Thermal conductivity k_s [W/m/K] (at ``reference_temperature`` if ``k_of_T`` is given).
+    E : float
+        Young's modulus [Pa] (the real one; a LAMMPS run may soften it, see netheat.lammps).
+    nu : float
+        Poisson's ratio [-].
+    molar_mass : float
+        m_s [kg/mol], used in the accommodation coefficient (M9).
+    density : float
+        [kg/m^3].
+    heat_capacity : float
+        c_p [J/kg/K], used only by the transient reference solvers.
+    name : str
+    k_of_T : callable, optional
+        k_s(T) with T in K; ``at(T)`` evaluates it.
+    source : str
+
+    Examples
+    --------
+    >>> LI4SIO4.at(773.15).k  # k_s at 500 C
+    2.192...
+    """
+
+    k: float
+    E: float
+    nu: float
+    molar_mass: float
+    density: float = 2500.0
+    heat_capacity: float = 800.0
+    name: str = "solid"
+    k_of_T: Callable | None = field(default=None, compare=False, repr=False)
+    source: str = ""
+
+    def __post_init__(self):
+        _positive("k", self.k)
+        _positive("E", self.E)
+        _positive("molar_mass", self.molar_mass)
+        _positive("density", self.density)
+        _positive("heat_capacity", self.heat_capacity)
+        if not -1.0 < float(self.nu) < 0.5:
+            raise InputError(f"Poisson's ratio nu must lie in (-1, 0.5), got {self.nu!r}", field="nu", value=self.nu)
+
+    def at(self, temperature: float) -> "Solid":
+        """The solid with k evaluated at ``temperature`` [K] (unchanged if k does not depend on T)."""
+        if self.k_of_T is None:
+            return self
+        T = _positive("temperature", temperature)
+        return replace(self, k=float(self.k_of_T(T)))
+
+    @property
+    def reduced_modulus(self) -> float:
+        """E* of two like grains, 1/E* = 2 (1 - nu^2)/E  [Pa] (Hertz)."""
+        return self.E / (2.0 * (1.0 - self.nu ** 2))
+
+    @classmethod
+    def parse(cls, text: str) -> "Solid":
+        """A preset name (glass, steel304, li4sio4) or ``k=..,E=..,nu=..,M=..[,rho=..,cp=..]`` in SI units.
+
+        Examples
+        --------
+        >>> Solid.parse("k=1.2,E=63e9,nu=0.2,M=0.06008").k
+        1.2
+        """
+        key = text.strip().lower()
+        if key in PRESETS:
+            return PRESETS[key]
+        names = {"k": "k", "e": "E", "nu": "nu", "m": "molar_mass", "rho": "density", "cp": "heat_capacity"}
+        kw = {}
+        for part in text.split(","):
+            if "=" not in part:
+                raise InputError(f"--solid: {part!r} is neither a preset ({', '.join(PRESETS)}) nor key=value",
+                                 field="solid", value=text)
+            k, v = part.split("=", 1)
+            k = k.strip().lower()
+            if k not in names:
+                raise InputError(f"--solid: unknown key {k!r}; use k, E, nu, M, rho, cp", field="solid", value=text)
+            try:
+                kw[names[k]] = float(v)
+            except ValueError:
+                raise InputError(f"--solid: {k}={v!r} is not a number", field="solid", value=text) from None
+        missing = {"k", "E", "nu", "molar_mass"} - kw.keys()
+        if missing:
+            raise InputError(f"--solid: missing {', '.join(sorted(missing))}", field="solid", value=text)
+        return cls(name="custom", **kw)
+
+
+def _li4sio4_k(T):
+    """Li4SiO4 k_s(T), T in K: the Peeketi RN-code polynomial in T [C] (validation-data.md section 5)."""
+    t = T - 273.15
+    return 7.317e-12 * t ** 4 - 1.302e-8 * t ** 3 + 8.712e-6 * t ** 2 - 0.002876 * t + 2.620
+
+
+#: Soda-lime/silica glass beads, paper Sec. 3; molar mass of SiO2 assumed (model.md U8).
+GLASS = Solid(k=1.2, E=63e9, nu=0.2, molar_mass=60.08e-3, density=2500.0, heat_capacity=840.0, name="glass",
+              source="paper Sec. 3 (k, E, nu); SiO2 molar mass assumed (model.md U8)")
+#: 304 stainless steel, paper Sec. 3; molar mass of Fe.
+STEEL304 = Solid(k=16.2, E=200e9, nu=0.27, molar_mass=55.85e-3, density=8000.0, heat_capacity=500.0,
+                 name="steel304", source="paper Sec. 3 (k, E, nu); Fe molar mass")
+#: Li4SiO4 breeder pebbles: k_s(T) polynomial of the RN code (2.566 W/m/K at 20 C, 2.19 at 500 C), E = 88 GPa,
+#: nu = 0.24 (paper Sec. 3), M = 119.85 g/mol, c_p of EU-reference OSi at 20 C.
+LI4SIO4 = Solid(k=_li4sio4_k(293.15), E=88e9, nu=0.24, molar_mass=119.85e-3, density=2400.0, heat_capacity=1276.0,
+                name="li4sio4", k_of_T=_li4sio4_k,
+                source="validation-data.md section 5: k_s(T) RN code, E and nu paper Sec. 3, M RN code")
+
+PRESETS = {"glass": GLASS, "sio2": GLASS, "steel304": STEEL304, "steel": STEEL304, "li4sio4": LI4SIO4}
+
+
+def _k_helium(T):
+    """(M6) Helium k_g = 3.366e-3 T^0.668 [W/m/K], T in K (paper Table 1)."""
+    return 3.366e-3 * T ** 0.668
+
+
+def _k_air(T):
+    """(M7) Air k_g = -1e-11 t^3 - 4e-8 t^2 + 8e-5 t + 0.0241 [W/m/K], t = T - 273.15 in C (paper Table 1)."""
+    t = T - 273.15
+    return -1e-11 * t ** 3 - 4e-8 * t ** 2 + 8e-5 * t + 0.0241
+
+
+_GASES = {
+    "helium": dict(k_of_T=_k_helium, d_g=2.15e-10, molar_mass=4.0e-3),
+    "air": dict(k_of_T=_k_air, d_g=3.66e-10, molar_mass=28.96e-3),
+}
+
+
+@dataclass(frozen=True)
+class Gas:
+    """An interstitial gas at a pressure [Pa] and temperature [K] (paper Table 1).
+
+    ``pressure=0`` is vacuum: the mean free path is infinite and every gas term vanishes.
+
+    Examples
+    --------
+    >>> g = Gas.helium(pressure=1e5, temperature=300.0)
+    >>> round(g.k, 6), f"{g.mean_free_path:.4e}"
+    (0.151996, '2.0168e-07')
+    """
+
+    name: str
+    pressure: float
+    temperature: float
+    k: float
+    d_g: float
+    molar_mass: float
+
+    def __post_init__(self):
+        _positive("pressure", self.pressure, allow_zero=True)
+        _positive("temperature", self.temperature)
+        _positive("k", self.k)
+        _positive("d_g", self.d_g)
+        _positive("molar_mass", self.molar_mass)
+
+    @classmethod
+    def make(cls, name: str, pressure: float = 101325.0, temperature: float = 293.15) -> "Gas":
+        """A Table 1 gas ('helium' or 'air') at ``pressure`` [Pa] and ``temperature`` [K]."""
+        key = name.strip().lower()
+        if key not in _GASES:
+            raise InputError(f"unknown gas {name!r}; known: {', '.join(_GASES)}", field="gas", value=name)
+        g = _GASES[key]
+        T = _positive("temperature", temperature)
+        return cls(key, _positive("pressure", pressure, allow_zero=True), T, float(g["k_of_T"](T)), g["d_g"],
+                   g["molar_mass"])
+
+    @classmethod
+    def helium(cls, pressure: float = 101325.0, temperature: float = 293.15) -> "Gas":
+        """Helium (M6): d_g = 2.15e-10 m, M = 4 g/mol."""
+        return cls.make("helium", pressure, temperature)
+
+    @classmethod
+    def air(cls, pressure: float = 101325.0, temperature: float = 293.15) -> "Gas":
+        """Air (M7): d_g = 3.66e-10 m, M = 28.96 g/mol."""
+        return cls.make("air", pressure, temperature)
+
+    @property
+    def is_vacuum(self) -> bool:
+        return self.pressure == 0.0
+
+    @property
+    def mean_free_path(self) -> float:
+        """(M10) [2-5] MFP = k_B T / (sqrt(2) pi d_g^2 P) [m]; infinite in vacuum."""
+        if self.pressure == 0.0:
+            return float("inf")
+        return K_B * self.temperature / (np.sqrt(2.0) * np.pi * self.d_g ** 2 * self.pressure)
+
+    def with_pressure(self, pressure: float) -> "Gas":
+        return Gas.make(self.name, pressure, self.temperature)

@@ -1,0 +1,431 @@
+"""The packing: grains, box, container and walls, validated on construction.
+
+All geometry is float64 from end to end: Hertzian overlaps of ~1e-8 m on millimetre grains are lost in
+float32 coordinates.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass, field
+from functools import cached_property
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+from .errors import InputError, format_ids
+
+AXES = {"x": 0, "y": 1, "z": 2}
+
+#: Default bound on the overlap d of a grain-grain or grain-wall unit, as a fraction of the smaller radius.
+#: Softened LAMMPS packings (E ~ 63 MPa) pressed to 1 MPa reach d / r of a few per cent; beyond ~10 % the
+#: Hertz contact model behind (M4) no longer holds.
+DEFAULT_MAX_OVERLAP = 0.1
+
+
+def axis_index(axis) -> int:
+    """Return 0, 1 or 2 for an axis given as ``'x'``, ``'y'``, ``'z'`` or an integer.
+
+    Examples
+    --------
+    >>> axis_index("z")
+    2
+    """
+    if isinstance(axis, str) and axis.lower() in AXES:
+        return AXES[axis.lower()]
+    if isinstance(axis, (int, np.integer)) and 0 <= int(axis) <= 2:
+        return int(axis)
+    raise InputError(f"axis must be one of x, y, z (or 0, 1, 2), got {axis!r}", field="axis", value=axis)
+
+
+@dataclass(frozen=True)
+class Box:
+    """An orthogonal simulation box [m] with periodic flags per axis.
+
+    Examples
+    --------
+    >>> b = Box([0, 0, 0], [1e-2, 1e-2, 2e-2], (True, True, False))
+    >>> b.lengths
+    array([0.01, 0.01, 0.02])
+    """
+
+    lo: np.ndarray
+    hi: np.ndarray
+    periodic: tuple = (False, False, False)
+
+    def __post_init__(self):
+        lo = np.asarray(self.lo, dtype=np.float64).reshape(3)
+        hi = np.asarray(self.hi, dtype=np.float64).reshape(3)
+        if not (np.all(np.isfinite(lo)) and np.all(np.isfinite(hi))):
+            raise InputError(f"box bounds must be finite, got lo={lo}, hi={hi}", field="box", value=(lo, hi))
+        if np.any(hi <= lo):
+            raise InputError(f"box hi must exceed lo on every axis, got lo={lo}, hi={hi}", field="box",
+                             value=(lo, hi))
+        object.__setattr__(self, "lo", lo)
+        object.__setattr__(self, "hi", hi)
+        object.__setattr__(self, "periodic", tuple(bool(p) for p in self.periodic))
+
+    @property
+    def lengths(self) -> np.ndarray:
+        """Edge lengths hi - lo [m]."""
+        return self.hi - self.lo
+
+    @property
+    def volume(self) -> float:
+        """Box volume [m^3]."""
+        return float(np.prod(self.lengths))
+
+
+@dataclass(frozen=True)
+class Cylinder:
+    """A cylindrical container wall of ``radius`` [m] around ``axis``, centred at ``center`` (the two
+    coordinates of the axis in the plane normal to it, in axis order, e.g. (x, y) for a z cylinder).
+
+    The cylinder wall is adiabatic: it bounds the grains and gives the keff cross-section pi R^2 but carries
+    no heat.
+
+    Examples
+    --------
+    >>> Cylinder(radius=0.02, center=(0.0, 0.0), axis=2).cross_section
+    0.0012566370614359172
+    """
+
+    radius: float
+    center: tuple = (0.0, 0.0)
+    axis: int = 2
+
+    def __post_init__(self):
+        r = float(self.radius)
+        if not np.isfinite(r) or r <= 0:
+            raise InputError(f"cylinder radius must be positive and finite, got {self.radius!r}",
+                             field="cylinder.radius", value=self.radius)
+        c = tuple(float(v) for v in np.asarray(self.center, dtype=np.float64).reshape(2))
+        object.__setattr__(self, "radius", r)
+        object.__setattr__(self, "center", c)
+        object.__setattr__(self, "axis", axis_index(self.axis))
+
+    @property
+    def cross_section(self) -> float:
+        """pi R^2 [m^2], the area normal to the cylinder axis."""
+        return float(np.pi * self.radius ** 2)
+
+    @property
+    def plane_axes(self) -> tuple:
+        """The two axes normal to the cylinder axis."""
+        return tuple(a for a in range(3) if a != self.axis)
+
+    def radial_distance(self, positions) -> np.ndarray:
+        """Distance of each point from the cylinder axis [m]."""
+        a, b = self.plane_axes
+        p = np.asarray(positions, dtype=np.float64)
+        return np.hypot(p[:, a] - self.center[0], p[:, b] - self.center[1])
+
+
+@dataclass(frozen=True)
+class PlaneWall:
+    """A flat wall normal to ``axis`` at ``position`` [m].
+
+    ``side='lo'`` bounds the grains from below (grains lie at larger coordinates), ``side='hi'`` from above.
+
+    Examples
+    --------
+    >>> PlaneWall(axis=2, position=0.0, side="lo").distance([[0, 0, 1e-3]])
+    array([0.001])
+    """
+
+    axis: int
+    position: float
+    side: str
+
+    def __post_init__(self):
+        object.__setattr__(self, "axis", axis_index(self.axis))
+        object.__setattr__(self, "position", float(self.position))
+        if self.side not in ("lo", "hi"):
+            raise InputError(f"wall side must be 'lo' or 'hi', got {self.side!r}", field="wall.side",
+                             value=self.side)
+        if not np.isfinite(self.position):
+            raise InputError(f"wall position must be finite, got {self.position!r}", field="wall.position",
+                             value=self.position)
+
+    def distance(self, positions) -> np.ndarray:
+        """Signed distance of points from the wall, positive on the grains' side [m]."""
+        z = np.asarray(positions, dtype=np.float64)[:, self.axis]
+        return z - self.position if self.side == "lo" else self.position - z
+
+    def to_dict(self) -> dict:
+        return {"axis": "xyz"[self.axis], "position": self.position, "side": self.side}
+
+
+@dataclass(frozen=True, eq=False)
+class Packing:
+    """A sphere packing: float64 positions [m] and radii [m], ids, box, container and walls.
+
+    Parameters
+    ----------
+    positions : (N, 3) array_like
+        Grain centres [m].
+    radii : (N,) array_like
+        Grain radii [m].
+    box : Box, optional
+        Simulation box. Default: the bounding box of the grains (grain extents), non-periodic.
+    ids : (N,) array_like of int, optional
+        Grain ids (default 1..N). Errors name grains by these ids.
+    container : Cylinder or None
+        A cylindrical container; ``None`` means the box is the container.
+    walls : sequence of PlaneWall
+        Flat walls stored with the packing (for example a LAMMPS bottom plate and press).
+    types : (N,) array_like of int, optional
+        LAMMPS atom types (default all 1).
+    metadata : dict
+        Free-form provenance (protocol parameters, simulated modulus, ...), stored with the packing.
+    max_overlap : float
+        Largest allowed overlap as a fraction of the smaller radius of a unit (grain-grain and grain-wall).
+    source : str, optional
+        Where the packing came from (a file path), used in error messages.
+
+    Raises
+    ------
+    InputError
+        NaN or inf, radius <= 0, duplicate ids, grains outside the box, walls or container, overlaps
+        deeper than ``max_overlap``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> pk = Packing(np.array([[0, 0, 1e-3], [0, 0, 3e-3]]), np.array([1e-3, 1e-3]))
+    >>> pk.n_grains
+    2
+    """
+
+    positions: np.ndarray
+    radii: np.ndarray
+    box: Box | None = None
+    ids: np.ndarray | None = None
+    container: Cylinder | None = None
+    walls: tuple = ()
+    types: np.ndarray | None = None
+    metadata: dict = field(default_factory=dict)
+    max_overlap: float = DEFAULT_MAX_OVERLAP
+    source: str | None = None
+
+    def __post_init__(self):
+        src = self.source
+        pos = np.array(self.positions, dtype=np.float64, copy=True)
+        if pos.ndim != 2 or pos.shape[1] != 3:
+            raise InputError(f"positions must have shape (N, 3), got {pos.shape}", field="positions", path=src)
+        n = pos.shape[0]
+        rad = np.array(self.radii, dtype=np.float64, copy=True).reshape(-1)
+        if rad.shape[0] != n:
+            raise InputError(f"radii has {rad.shape[0]} values for {n} grains", field="radius", path=src)
+        ids = np.arange(1, n + 1, dtype=np.int64) if self.ids is None else np.asarray(self.ids).reshape(-1)
+        if ids.shape[0] != n:
+            raise InputError(f"ids has {ids.shape[0]} values for {n} grains", field="id", path=src)
+        if not np.issubdtype(ids.dtype, np.integer):
+            raise InputError("ids must be integers", field="id", path=src)
+        ids = ids.astype(np.int64)
+        types = np.ones(n, dtype=np.int64) if self.types is None else np.asarray(self.types, np.int64).reshape(-1)
+        if types.shape[0] != n:
+            raise InputError(f"types has {types.shape[0]} values for {n} grains", field="type", path=src)
+        if n == 0:
+            raise InputError("the packing has no grains", field="positions", path=src)
+        if not 0 <= float(self.max_overlap) < 1:
+            raise InputError(f"max_overlap must lie in [0, 1), got {self.max_overlap}", field="max_overlap",
+                             value=self.max_overlap)
+
+        # Duplicate ids first: every later message names grains by id.
+        uniq, counts = np.unique(ids, return_counts=True)
+        if np.any(counts > 1):
+            dup = uniq[counts > 1]
+            raise InputError(f"duplicate grain ids: {format_ids(dup)}", field="id", ids=dup, value=dup[0],
+                             path=src)
+        bad = ~np.all(np.isfinite(pos), axis=1)
+        if np.any(bad):
+            i = np.flatnonzero(bad)
+            raise InputError(f"grain {format_ids(ids[i])}: position is not finite ({pos[i[0]].tolist()})",
+                             field="position", ids=ids[i], value=pos[i[0]].tolist(), path=src)
+        bad = ~np.isfinite(rad) | (rad <= 0)
+        if np.any(bad):
+            i = np.flatnonzero(bad)
+            raise InputError(f"grain {format_ids(ids[i])}: radius must be positive and finite, got {rad[i[0]]!r}",
+                             field="radius", ids=ids[i], value=float(rad[i[0]]), path=src)
+
+        box = self.box
+        if box is None:
+            box = Box(np.min(pos - rad[:, None], axis=0), np.max(pos + rad[:, None], axis=0))
+        elif not isinstance(box, Box):
+            raise InputError(f"box must be a netheat.Box, got {type(box).__name__}", field="box", path=src)
+        # Wrap periodic axes into [lo, hi); a centre outside a non-periodic axis is an error.
+        L = box.lengths
+        for a in range(3):
+            if box.periodic[a]:
+                pos[:, a] = box.lo[a] + np.mod(pos[:, a] - box.lo[a], L[a])
+                pos[pos[:, a] >= box.hi[a], a] = box.lo[a]  # mod can round up to L
+        outside = np.zeros(n, bool)
+        for a in range(3):
+            if not box.periodic[a]:
+                outside |= (pos[:, a] < box.lo[a]) | (pos[:, a] > box.hi[a])
+        if np.any(outside):
+            i = np.flatnonzero(outside)
+            raise InputError(
+                f"grain {format_ids(ids[i])}: centre outside the box lo={box.lo.tolist()}, hi={box.hi.tolist()} "
+                f"(position {pos[i[0]].tolist()})", field="position", ids=ids[i], value=pos[i[0]].tolist(), path=src)
+
+        walls = tuple(self.walls)
+        for w in walls:
+            if not isinstance(w, PlaneWall):
+                raise InputError(f"walls must be PlaneWall objects, got {type(w).__name__}", field="walls", path=src)
+            if box.periodic[w.axis]:
+                raise InputError(f"a wall normal to {'xyz'[w.axis]} cannot stand on a periodic axis", field="walls",
+                                 value=w.to_dict(), path=src)
+
+        for name, val in (("positions", pos), ("radii", rad), ("ids", ids), ("types", types), ("box", box),
+                          ("walls", walls), ("metadata", dict(self.metadata))):
+            object.__setattr__(self, name, val)
+        for arr in (pos, rad, ids, types):
+            arr.setflags(write=False)
+
+        self._check_walls()
+        self._check_overlaps()
+
+    # ------------------------------------------------------------------ validation
+    def _check_walls(self):
+        pos, rad, ids, src = self.positions, self.radii, self.ids, self.source
+        for w in self.walls:
+            d = rad - w.distance(pos)  # overlap with the wall
+            bad = d > self.max_overlap * rad
+            if np.any(bad):
+                i = np.flatnonzero(bad)
+                k = i[np.argmax(d[i] / rad[i])]
+                raise InputError(
+                    f"grain {format_ids(ids[i])}: crosses the {w.side} wall {'xyz'[w.axis]}={w.position:.9g} m "
+                    f"(overlap {d[k]:.4g} m = {d[k] / rad[k]:.3g} r for grain {ids[k]}; bound {self.max_overlap} r)",
+                    field="position", ids=ids[i], value=float(d[k]), path=src)
+        c = self.container
+        if c is not None:
+            if not isinstance(c, Cylinder):
+                raise InputError(f"container must be a Cylinder or None, got {type(c).__name__}", field="container",
+                                 path=src)
+            if any(self.box.periodic[a] for a in c.plane_axes):
+                raise InputError("a cylinder container cannot have periodic axes normal to its axis",
+                                 field="container", path=src)
+            d = c.radial_distance(pos) + rad - c.radius
+            bad = d > self.max_overlap * rad
+            if np.any(bad):
+                i = np.flatnonzero(bad)
+                k = i[np.argmax(d[i] / rad[i])]
+                raise InputError(
+                    f"grain {format_ids(ids[i])}: outside the cylinder of radius {c.radius:.9g} m "
+                    f"(overlap {d[k]:.4g} m = {d[k] / rad[k]:.3g} r for grain {ids[k]}; bound {self.max_overlap} r)",
+                    field="position", ids=ids[i], value=float(d[k]), path=src)
+
+    def _check_overlaps(self):
+        i, j, dist = self.pairs_within(2.0 * float(self.radii.max()))
+        r = self.radii
+        d = r[i] + r[j] - dist
+        rel = d / np.minimum(r[i], r[j])
+        bad = rel > self.max_overlap
+        if np.any(bad):
+            k = np.flatnonzero(bad)
+            worst = k[np.argmax(rel[k])]
+            culprits = np.unique(np.concatenate([self.ids[i[k]], self.ids[j[k]]]))
+            raise InputError(
+                f"{k.size} grain pair(s) overlap by more than {self.max_overlap} of the smaller radius; worst: grains "
+                f"{self.ids[i[worst]]} and {self.ids[j[worst]]} overlap by {d[worst]:.4g} m = {rel[worst]:.3g} r "
+                f"(grains involved: {format_ids(culprits)}). Raise max_overlap if this is intended.",
+                field="position", ids=culprits, value=float(d[worst]), path=self.source)
+
+    # ------------------------------------------------------------------ neighbours
+    @cached_property
+    def _tree(self):
+        """A cKDTree over the centres, shifted to the box origin; periodic axes use the box period."""
+        shifted = self.positions - self.box.lo
+        boxsize = np.where(self.box.periodic, self.box.lengths, np.inf)
+        if any(self.box.periodic):
+            # cKDTree requires 0 <= x < L on periodic axes.
+            for a in np.flatnonzero(self.box.periodic):
+                col = shifted[:, a]
+                col[(col < 0) | (col >= boxsize[a])] = 0.0
+            return cKDTree(shifted, boxsize=boxsize)
+        return cKDTree(shifted)
+
+    def minimum_image(self, vectors) -> np.ndarray:
+        """Apply the minimum-image convention along periodic axes to separation vectors [m]."""
+        v = np.array(vectors, dtype=np.float64, copy=True)
+        for a in range(3):
+            if self.box.periodic[a]:
+                L = self.box.lengths[a]
+                v[..., a] -= L * np.round(v[..., a] / L)
+        return v
+
+    def pairs_within(self, cutoff: float):
+        """All grain pairs (i < j, indices) with centre distance <= cutoff, periodic-aware.
+
+        Returns
+        -------
+        i, j : (M,) int64 arrays
+        distance : (M,) float64 array [m]
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> pk = Packing(np.array([[0, 0, 1e-3], [0, 0, 3e-3]]), np.array([1e-3, 1e-3]))
+        >>> i, j, dist = pk.pairs_within(2.5e-3)
+        >>> float(dist[0])
+        0.002
+        """
+        pairs = self._tree.query_pairs(float(cutoff), output_type="ndarray")
+        if pairs.size == 0:
+            e = np.zeros(0, np.int64)
+            return e, e.copy(), np.zeros(0)
+        i = pairs[:, 0].astype(np.int64)
+        j = pairs[:, 1].astype(np.int64)
+        sep = self.minimum_image(self.positions[j] - self.positions[i])
+        return i, j, np.sqrt(np.einsum("ij,ij->i", sep, sep))
+
+    # ------------------------------------------------------------------ derived
+    @property
+    def n_grains(self) -> int:
+        return int(self.positions.shape[0])
+
+    @property
+    def volume_solid(self) -> float:
+        """Total sphere volume [m^3]."""
+        return float(4.0 / 3.0 * np.pi * np.sum(self.radii ** 3))
+
+    def wall(self, axis, side):
+        """The stored plane wall on ``axis`` at ``side`` ('lo' or 'hi'), or None."""
+        a = axis_index(axis)
+        for w in self.walls:
+            if w.axis == a and w.side == side:
+                return w
+        return None
+
+    def cross_section(self, axis) -> float:
+        """Area normal to ``axis`` used for keff [m^2]: pi R^2 for a cylinder along the axis, else the box face.
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> pk = Packing(np.zeros((1, 3)), [1e-3], box=Box([-1e-3] * 3, [1e-3] * 3))
+        >>> round(pk.cross_section("z"), 12)
+        4e-06
+        """
+        a = axis_index(axis)
+        if self.container is not None:
+            if self.container.axis != a:
+                raise InputError(
+                    f"heat along {'xyz'[a]} across a cylinder along {'xyz'[self.container.axis]} has no uniform "
+                    "cross-section; use the cylinder axis", field="axis", value="xyz"[a], path=self.source)
+            return self.container.cross_section
+        other = [b for b in range(3) if b != a]
+        return float(self.box.lengths[other[0]] * self.box.lengths[other[1]])
+
+    def replace(self, **changes) -> "Packing":
+        """A validated copy with some fields changed (``dataclasses.replace``)."""
+        return dataclasses.replace(self, **changes)
+
+    def __repr__(self):
+        kind = "cylinder" if self.container is not None else "box"
+        per = "".join("p" if p else "f" for p in self.box.periodic)
+        return (f"Packing(n_grains={self.n_grains}, container={kind}, periodic={per}, walls={len(self.walls)}, "
+                f"r=[{self.radii.min():.4g}, {self.radii.max():.4g}] m)")
