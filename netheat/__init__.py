@@ -12,6 +12,8 @@ True
 """
 
 from . import gallery, io, materials
+from .analysis import KeffResult, effective_conductivity
+from .conductance import ContactModel
 from .errors import InputError, NetheatError, SolverError
 from .io import read_packing, write_packing
 from .materials import Gas, Solid
@@ -19,5 +21,5 @@ from .packing import Box, Cylinder, Packing, PlaneWall
 
 __version__ = "0.1.0"
 
-__all__ = ["Packing", "Box", "Cylinder", "PlaneWall", "read_packing", "write_packing", "Solid", "Gas",
+__all__ = ["effective_conductivity", "KeffResult", "ContactModel", "Packing", "Box", "Cylinder", "PlaneWall", "read_packing", "write_packing", "Solid", "Gas",
            "materials", "gallery", "io", "InputError", "SolverError", "NetheatError"]

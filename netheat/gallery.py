@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from .errors import InputError
 from .packing import Box, Cylinder, Packing, axis_index
 
 
@@ -21,6 +22,47 @@ def _box_for(pos, rad, periodic, period, wall_gap):
             lo[a] = np.min(pos[:, a] - rad) - wall_gap
             hi[a] = np.max(pos[:, a] + rad) + wall_gap
     return Box(lo, hi, periodic)
+
+
+def _confine(pos, rad, L, per):
+    for a in range(3):
+        if per[a]:
+            pos[:, a] %= L[a]
+        else:
+            pos[:, a] = np.clip(pos[:, a], rad, L[a] - rad)
+
+
+def _relax(pos, rad, L, per, iterations, radius, confine, tol=1e-5):
+    """Push overlapping spheres apart (steepest descent on the harmonic overlap energy) until every overlap is
+    below ``tol * radius``; the neighbour list (scipy cKDTree) is rebuilt every 10 steps with a skin."""
+    from scipy.spatial import cKDTree
+    n = len(pos)
+    skin = 0.3 * radius
+    for it in range(iterations):
+        confine(pos)
+        if it % 10 == 0:
+            tree = cKDTree(pos, boxsize=np.where(per, L, np.inf)) if per.any() else cKDTree(pos)
+            pairs = tree.query_pairs(2 * rad.max() + skin, output_type="ndarray")
+            if pairs.size == 0:
+                break
+            i, j = pairs[:, 0], pairs[:, 1]
+        sep = pos[j] - pos[i]
+        sep[:, per] -= L[per] * np.round(sep[:, per] / L[per])
+        dist = np.sqrt(np.einsum("ij,ij->i", sep, sep))
+        ov = rad[i] + rad[j] - dist
+        m = ov > 0
+        if not np.any(ov > tol * radius):
+            break
+        push = (0.5 * ov[m] / np.maximum(dist[m], 1e-300))[:, None] * sep[m]
+        for a in range(3):
+            pos[:, a] += np.bincount(j[m], push[:, a], n) - np.bincount(i[m], push[:, a], n)
+    else:
+        if ov.max() <= 1e-3 * radius:  # far below the final inflation of the radii: harmless
+            confine(pos)
+            return
+        raise InputError(f"the random packing did not relax in {iterations} steps (largest overlap "
+                         f"{ov.max() / radius:.3g} r); lower phi or raise iterations", field="phi")
+    confine(pos)
 
 
 def chain(n: int, radius: float = 1e-3, gap: float = 0.0, wall_gap: float | None = None, axis="z",
@@ -141,46 +183,14 @@ def random_dense(n: int, radius: float = 1e-3, phi: float = 0.6, seed: int = 0, 
     per = np.array(periodic)
     # Non-periodic axes: the grain centres are confined to [r, L - r].
     pos = rng.random((n, 3)) * L
-    from scipy.spatial import cKDTree
-    rmax = rad.max()
-    step = 0.5
-    for it in range(iterations):
-        for a in range(3):
-            if per[a]:
-                pos[:, a] %= L[a]
-            else:
-                pos[:, a] = np.clip(pos[:, a], rad, L[a] - rad)
-        tree = cKDTree(pos, boxsize=np.where(per, L, np.inf)) if per.any() else cKDTree(pos)
-        pairs = tree.query_pairs(2 * rmax, output_type="ndarray")
-        if pairs.size == 0:
-            break
-        i, j = pairs[:, 0], pairs[:, 1]
-        sep = pos[j] - pos[i]
-        sep[:, per] -= L[per] * np.round(sep[:, per] / L[per])
-        dist = np.linalg.norm(sep, axis=1)
-        ov = rad[i] + rad[j] - dist
-        m = ov > 0
-        if not np.any(ov > 1e-6 * radius):
-            break
-        u = sep[m] / np.maximum(dist[m], 1e-300)[:, None]
-        push = (step * ov[m])[:, None] * u
-        disp = np.zeros_like(pos)
-        np.add.at(disp, i[m], -push)
-        np.add.at(disp, j[m], push)
-        pos += disp
-    for a in range(3):
-        if per[a]:
-            pos[:, a] %= L[a]
-        else:
-            pos[:, a] = np.clip(pos[:, a], rad, L[a] - rad)
+    _relax(pos, rad, L, per, iterations, radius, lambda p: _confine(p, rad, L, per))
     rad = rad * (1 + inflate)
-    lo = np.where(per, 0.0, 0.0)
-    box = Box(lo, L, periodic)
+    box = Box(np.zeros(3), L, periodic)
     return Packing(pos, rad, box=box, metadata={"generator": "gallery.random_dense", "phi_target": phi,
                                                 "seed": seed}, **kw)
 
 
-def cylinder_bed(n: int, radius: float = 1e-3, cylinder_radius: float = 6e-3, phi: float = 0.55, seed: int = 0,
+def cylinder_bed(n: int, radius: float = 1e-3, cylinder_radius: float = 6e-3, phi: float = 0.45, seed: int = 0,
                  **kw) -> Packing:
     """A random dense bed in a z cylinder between flat plates (relaxed like :func:`random_dense`).
 
@@ -197,27 +207,15 @@ def cylinder_bed(n: int, radius: float = 1e-3, cylinder_radius: float = 6e-3, ph
     th = rng.random(n) * 2 * np.pi
     pos[:, 0], pos[:, 1] = rr * np.cos(th), rr * np.sin(th)
     rad = np.full(n, float(radius))
-    from scipy.spatial import cKDTree
-    for it in range(int(kw.get("iterations", 4000))):
-        pos[:, 2] = np.clip(pos[:, 2], rad, height - rad)
-        rho = np.hypot(pos[:, 0], pos[:, 1])
+
+    def confine(p):
+        p[:, 2] = np.clip(p[:, 2], rad, height - rad)
+        rho = np.hypot(p[:, 0], p[:, 1])
         over = rho > Rc - rad
-        pos[over, :2] *= ((Rc - rad[over]) / rho[over])[:, None]
-        pairs = cKDTree(pos).query_pairs(2 * radius, output_type="ndarray")
-        if pairs.size == 0:
-            break
-        i, j = pairs[:, 0], pairs[:, 1]
-        sep = pos[j] - pos[i]
-        dist = np.linalg.norm(sep, axis=1)
-        ov = rad[i] + rad[j] - dist
-        m = ov > 0
-        if not np.any(ov > 1e-6 * radius):
-            break
-        push = (0.5 * ov[m] / dist[m])[:, None] * sep[m]
-        disp = np.zeros_like(pos)
-        np.add.at(disp, i[m], -push)
-        np.add.at(disp, j[m], push)
-        pos += disp
+        p[over, :2] *= ((Rc - rad[over]) / rho[over])[:, None]
+
+    no_period = np.zeros(3, bool)
+    _relax(pos, rad, np.array([2 * Rc, 2 * Rc, height]), no_period, int(kw.get("iterations", 4000)), radius, confine)
     rad = rad * (1 + kw.get("inflate", 2e-3))
     box = Box([-Rc, -Rc, 0.0], [Rc, Rc, height], (False, False, False))
     return Packing(pos, rad, box=box, container=Cylinder(Rc, (0.0, 0.0), 2),

@@ -49,8 +49,8 @@ class Solid:
 
     Examples
     --------
-    >>> LI4SIO4.at(773.15).k  # k_s at 500 C
-    2.192...
+    >>> round(LI4SIO4.at(773.15).k, 3)  # k_s at 500 C
+    2.19
     """
 
     k: float

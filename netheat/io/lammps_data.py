@@ -35,7 +35,7 @@ def read_data(path, periodic=None, max_overlap=None) -> Packing:
     >>> import tempfile, os, netheat as nh
     >>> pk = nh.gallery.simple_cubic((2, 2, 1), radius=1e-3)
     >>> p = nh.io.write_data(pk, os.path.join(tempfile.mkdtemp(), "sc.data"), density=2500.0)
-    >>> nh.io.read_data(p).radii[0]
+    >>> float(nh.io.read_data(p).radii[0])
     0.001
     """
     try:

@@ -1,0 +1,347 @@
+"""From a packing to keff: the one-call pipeline and what is read off the solution.
+
+keff by inflow [2-16] (M25) and by fitted gradient [2-17] (M26), per-grain heat flow Q_flow (M31) and the
+first moment of each grain's heat inflow, sum_c x_c Q_c^in, from which the grain conductivity vector k_z
+(M28)-(M29) and its anisotropy theta_z (M30) follow once Voronoi volumes are known.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .conductance import ContactModel, Conductances, conductances
+from .errors import InputError, SolverError
+from .materials import Gas, Solid
+from .network import Network, assemble
+from .packing import Packing
+from .solve import SolveStats, solve_linear
+from .units import HOT, COLD, Units, find_units
+
+#: metadata keys through which a packing made at a softened modulus records it (see netheat.lammps).
+SIM_MODULUS_KEYS = ("E_sim", "nu_sim")
+
+
+def hertz_radius_scale(packing: Packing, solid: Solid) -> float:
+    """a_real / a_sim = (E*_sim / E*_real)^(1/3) at the same contact force (Hertz), for a packing whose
+    metadata records the simulated modulus ``E_sim`` (and optionally ``nu_sim``); 1 otherwise.
+
+    Examples
+    --------
+    >>> import netheat as nh
+    >>> pk = nh.gallery.chain(2, 1e-3, gap=-1e-7, metadata={"E_sim": 63e6})
+    >>> round(hertz_radius_scale(pk, nh.materials.GLASS), 6)
+    0.1
+    """
+    E_sim = packing.metadata.get("E_sim")
+    if E_sim is None:
+        return 1.0
+    nu_sim = packing.metadata.get("nu_sim", solid.nu)
+    try:
+        E_sim, nu_sim = float(E_sim), float(nu_sim)
+    except (TypeError, ValueError):
+        raise InputError(f"metadata E_sim/nu_sim must be numbers, got {E_sim!r}, {nu_sim!r}", field="E_sim",
+                         value=E_sim, path=packing.source) from None
+    if not E_sim > 0:
+        raise InputError(f"metadata E_sim must be positive, got {E_sim}", field="E_sim", value=E_sim,
+                         path=packing.source)
+    star_sim = E_sim / (1.0 - nu_sim ** 2)
+    star_real = solid.E / (1.0 - solid.nu ** 2)
+    return float((star_sim / star_real) ** (1.0 / 3.0))
+
+
+@dataclass
+class KeffResult:
+    """The steady state of one packing and what is read off it.
+
+    Temperatures are in K, heat in W, conductivities in W/m/K. ``unit_heat[c]`` is the heat through unit c
+    from grain ``units.i[c]`` to ``units.j[c]`` (or into the wall for wall units).
+    """
+
+    keff_inflow: float
+    keff_gradient: float
+    heat_inflow: float
+    heat_outflow: float
+    energy_imbalance: float
+    temperature: np.ndarray
+    unit_heat: np.ndarray
+    heat_flow: np.ndarray
+    heat_moment: np.ndarray
+    gradient: float
+    bin_positions: np.ndarray
+    bin_temperatures: np.ndarray
+    axis: int
+    length: float
+    area: float
+    delta_T: float
+    units: Units = field(repr=False)
+    conductance: Conductances = field(repr=False)
+    network: Network = field(repr=False)
+    stats: SolveStats = field(repr=False)
+    packing: Packing = field(repr=False)
+    seconds: float = 0.0
+    timings: dict = field(default_factory=dict)
+
+    # ----------------------------------------------------------------- counts
+    @property
+    def n_units(self) -> int:
+        return self.units.n_units
+
+    @property
+    def n_contacts(self) -> int:
+        return int(np.count_nonzero((self.units.wall < 0) & self.units.contacting))
+
+    @property
+    def n_gaps(self) -> int:
+        return int(np.count_nonzero((self.units.wall < 0) & ~self.units.contacting))
+
+    @property
+    def n_wall_units(self) -> int:
+        return int(np.count_nonzero(self.units.wall >= 0))
+
+    @property
+    def n_floating(self) -> int:
+        return self.network.n_floating
+
+    @property
+    def floating_ids(self) -> np.ndarray:
+        return self.packing.ids[self.network.floating]
+
+    # ----------------------------------------------------------------- grain scale
+    def grain_conductivity(self, voronoi_volume) -> np.ndarray:
+        """(M28)-(M29) k_z = n_i sum_c x_c Q_c^in / G per grain, (N, 3) [W/m/K], n_i = 1/V_Voronoi,i.
+
+        G is the fitted gradient along the heat axis with its sign (hot wall up), so k_zz > 0 on average.
+        """
+        V = np.asarray(voronoi_volume, dtype=np.float64)
+        if V.shape != (self.packing.n_grains,):
+            raise InputError(f"voronoi_volume has shape {V.shape}, expected ({self.packing.n_grains},)",
+                             field="voronoi_volume")
+        return self.heat_moment / (V[:, None] * self.gradient)
+
+    @staticmethod
+    def anisotropy(k_z) -> np.ndarray:
+        """(M30) theta_z = arccos(k_zz / |k_z|) [rad] of (N, 3) grain conductivity vectors along z."""
+        k = np.asarray(k_z, dtype=np.float64)
+        norm = np.linalg.norm(k, axis=1)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            return np.arccos(np.clip(k[:, -1] / norm, -1.0, 1.0))
+
+    def to_dict(self) -> dict:
+        """The JSON summary (the keys DESIGN.md lists, and more)."""
+        st = self.stats
+        c = self.conductance
+        return {
+            "keff_inflow": self.keff_inflow,
+            "keff_gradient": self.keff_gradient,
+            "heat_inflow": self.heat_inflow,
+            "heat_outflow": self.heat_outflow,
+            "energy_imbalance": self.energy_imbalance,
+            "n_grains": self.packing.n_grains,
+            "n_units": self.units.n_units,
+            "n_contacts": self.n_contacts,
+            "n_gaps": self.n_gaps,
+            "n_wall_units": self.n_wall_units,
+            "n_floating": self.n_floating,
+            "n_floating_clusters": self.network.n_floating_clusters,
+            "floating_ids": self.floating_ids[:50].tolist(),
+            "solver": st.solver,
+            "iterations": st.iterations,
+            "residual": st.residual,
+            "tol": st.tol,
+            "seconds": self.seconds,
+            "solve_seconds": st.seconds,
+            "timings": self.timings,
+            "axis": "xyz"[self.axis],
+            "length": self.length,
+            "area": self.area,
+            "delta_T": self.delta_T,
+            "gradient": self.gradient,
+            "model": c.model.describe(),
+            "contact_radius_scale": c.model.contact_radius_scale,
+            "n_alpha_clamped": c.n_alpha_clamped,
+            "lambda_median": float(np.median(c.lam[np.isfinite(c.lam)])) if np.isfinite(c.lam).any() else None,
+        }
+
+    def summary(self) -> str:
+        """A human-readable summary."""
+        d = self.to_dict()
+        lines = [
+            f"keff (inflow [2-16])    {self.keff_inflow:.6g} W/m/K",
+            f"keff (gradient [2-17])  {self.keff_gradient:.6g} W/m/K",
+            f"model                   {d['model']}",
+            f"grains {d['n_grains']}, units {d['n_units']} (contacts {d['n_contacts']}, gaps {d['n_gaps']}, "
+            f"wall {d['n_wall_units']}), floating grains {d['n_floating']}",
+            f"heat in {self.heat_inflow:.6g} W, out {self.heat_outflow:.6g} W, imbalance "
+            f"{self.energy_imbalance:.2e}; dT {self.delta_T:g} K over {self.length:.6g} m, area {self.area:.6g} m^2",
+            f"solver {d['solver']}: {d['iterations']} iterations, residual {d['residual']:.2e}, "
+            f"{d['solve_seconds']:.3f} s (total {d['seconds']:.3f} s)",
+        ]
+        if d["n_alpha_clamped"]:
+            lines.append(f"note: {d['n_alpha_clamped']} units had lambda outside the alpha fit's range [4, 1e6]; "
+                         "alpha used the clamped lambda")
+        if d["contact_radius_scale"] != 1.0:
+            lines.append(f"note: contact radii scaled by {d['contact_radius_scale']:.6g} (real-modulus Hertz)")
+        return "\n".join(lines)
+
+
+def gradient_fit(positions_axis, temperature, bin_width: float, lo: float):
+    """(M26) Least-squares slope of bin-mean temperature against the mean grain position of each bin [K/m].
+
+    Bins are ``bin_width`` wide from ``lo``; grains with NaN temperature (floating) are left out.
+
+    Returns
+    -------
+    slope : float (NaN with fewer than two occupied bins)
+    z_mean, T_mean : arrays of the occupied bins
+
+    Examples
+    --------
+    >>> z = np.array([0.5, 0.6, 1.5, 2.5]); T = 2 * z
+    >>> round(gradient_fit(z, T, 1.0, 0.0)[0], 12)
+    2.0
+    """
+    z = np.asarray(positions_axis, dtype=np.float64)
+    T = np.asarray(temperature, dtype=np.float64)
+    ok = np.isfinite(T)
+    z, T = z[ok], T[ok]
+    k = np.floor((z - lo) / bin_width).astype(np.int64)
+    k -= k.min() if k.size else 0
+    cnt = np.bincount(k)
+    occ = cnt > 0
+    zm = (np.bincount(k, z) / np.maximum(cnt, 1))[occ]
+    Tm = (np.bincount(k, T) / np.maximum(cnt, 1))[occ]
+    if zm.size < 2:
+        return float("nan"), zm, Tm
+    return float(np.polyfit(zm, Tm, 1)[0]), zm, Tm
+
+
+def grain_heat(units: Units, G, T, T_cold: float, T_hot: float):
+    """Heat per unit (from i to j, or from i into its wall) [W], and per grain: Q_flow (M31) and the first
+    moment sum_c x_c Q_c^in [W m] of (M28)."""
+    n = units.n_grains
+    gg = units.wall < 0
+    Tw = np.where(units.wall == HOT, T_hot, T_cold)
+    Tj = np.where(gg, T[np.where(gg, units.j, 0)], Tw)
+    q = np.asarray(G) * (T[units.i] - Tj)
+    q = np.where(np.asarray(G) > 0, q, 0.0)  # no NaN from floating grains through zero-conductance units
+    q_in_i = -q
+    flow = np.bincount(units.i, np.maximum(q_in_i, 0.0), n)
+    jj = units.j[gg]
+    flow += np.bincount(jj, np.maximum(q[gg], 0.0), n)
+    mom = np.zeros((n, 3))
+    for a in range(3):
+        mom[:, a] = np.bincount(units.i, units.x_contact[:, a] * q_in_i, n)
+        # For grain j the contact point is x_c - D n from its centre, and it receives +q.
+        xj = units.x_contact[gg, a] - units.distance[gg] * units.normal[gg, a]
+        mom[:, a] += np.bincount(jj, xj * q[gg], n)
+    return q, flow, mom
+
+
+def effective_conductivity(packing: Packing, solid: Solid, gas: Gas | None = None, axis="z", walls: str = "box",
+                           model="bob", delta_T: float = 1.0, solver: str = "rs", tol: float = 1e-10,
+                           balance_tol: float | None = None, bin_width: float | None = None,
+                           real_contact_radius: bool = True, **model_options) -> KeffResult:
+    """Effective conductivity of a packing between isothermal hot (upper) and cold walls: one SPD solve.
+
+    Parameters
+    ----------
+    packing : Packing
+    solid : Solid
+        Grain material (k evaluated at the gas temperature if it depends on T).
+    gas : Gas, optional
+        Interstitial gas; default helium at 1 atm, 293.15 K. ``Gas.helium(0.0)`` is vacuum.
+    axis : {'x', 'y', 'z'}
+        Heat axis.
+    walls : {'box', 'tangent'}
+        Wall placement (see :func:`netheat.units.thermal_walls`).
+    model : {'bob', 'contact-radius'} or ContactModel
+        Conductance model; ``**model_options`` (smoluchowski, cylinders, gas_terms, ...) go to ContactModel.
+    delta_T : float
+        Wall temperature difference [K]; the walls sit at T_gas -+ delta_T/2.
+    solver : {'rs', 'sa', 'jacobi-cg', 'direct', 'auto'}
+    tol : float
+        Relative residual target.
+    balance_tol : float, optional
+        Largest accepted |Q_in - Q_out| / Q_in; default max(1e-6, 1e4 tol) (the imbalance of a solve at
+        relative residual tol is bounded by sqrt(n / n_hot) tol).
+    bin_width : float, optional
+        Temperature bin width for [2-17] (default: the mean grain diameter).
+    real_contact_radius : bool
+        If the packing records a softened simulation modulus (metadata ``E_sim``), scale contact radii to the
+        real modulus at the same force, a_real = a_sim (E*_sim / E*_real)^(1/3).
+
+    Returns
+    -------
+    KeffResult
+
+    Raises
+    ------
+    InputError
+        Bad geometry or options.
+    SolverError
+        The solve did not converge or its energy balance failed, or no heat path joins the walls.
+
+    Examples
+    --------
+    >>> import netheat as nh
+    >>> pk = nh.gallery.simple_cubic((3, 3, 5), radius=1.15e-3, gap=1e-6)
+    >>> res = effective_conductivity(pk, nh.materials.GLASS, nh.Gas.helium(1e5, 300.0))
+    >>> round(res.keff_inflow, 4)
+    0.4212
+    """
+    t0 = time.perf_counter()
+    gas = Gas.helium() if gas is None else gas
+    if isinstance(model, ContactModel):
+        cm = model
+    else:
+        scale = hertz_radius_scale(packing, solid) if real_contact_radius else 1.0
+        cm = ContactModel(solid, gas, model=model, contact_radius_scale=scale, **model_options)
+    if not (np.isfinite(delta_T) and delta_T > 0):
+        raise InputError(f"delta_T must be positive, got {delta_T}", field="delta_T", value=delta_T)
+    timings = {}
+    units = find_units(packing, axis, walls)
+    t1 = time.perf_counter()
+    timings["units"] = t1 - t0
+    cond = conductances(units, cm)
+    t2 = time.perf_counter()
+    timings["conductances"] = t2 - t1
+    T_cold = cm.gas.temperature - delta_T / 2.0
+    T_hot = cm.gas.temperature + delta_T / 2.0
+    net = assemble(units, cond.G, T_cold, T_hot)
+    t3 = time.perf_counter()
+    timings["assembly"] = t3 - t2
+    hot_ok = np.any((units.wall == HOT) & (cond.G > 0) & net.active[units.i])
+    cold_ok = np.any((units.wall == COLD) & (cond.G > 0) & net.active[units.i])
+    if net.A.shape[0] == 0 or not (hot_ok and cold_ok):
+        raise SolverError(
+            f"no conducting path joins the hot and cold walls ({net.n_floating} of {packing.n_grains} grains "
+            f"float, hot wall reached: {bool(hot_ok)}, cold wall reached: {bool(cold_ok)}); keff = 0 for this "
+            "scene (in vacuum only overlapping contacts conduct)", solver=solver)
+    x, stats = solve_linear(net.A, net.b, solver=solver, tol=tol)
+    t4 = time.perf_counter()
+    timings["solve"] = t4 - t3
+    T = net.full_temperature(x)
+    q, flow, mom = grain_heat(units, cond.G, T, T_cold, T_hot)
+    Q_in = float(-np.sum(q[units.wall == HOT]))
+    Q_out = float(np.sum(q[units.wall == COLD]))
+    imbalance = abs(Q_in - Q_out) / abs(Q_in) if Q_in != 0 else float("inf")
+    btol = max(1e-6, 1e4 * tol) if balance_tol is None else balance_tol
+    if not imbalance <= btol:
+        raise SolverError(f"energy balance failed: |Q_in - Q_out| / Q_in = {imbalance:.3e} > {btol:g}",
+                          residual=stats.residual, energy_imbalance=imbalance, iterations=stats.iterations,
+                          solver=stats.solver)
+    tw = units.walls
+    area = packing.cross_section(tw.axis)
+    keff_in = Q_in * tw.length / (area * delta_T)  # [2-16] (M25)
+    w = float(np.mean(2.0 * packing.radii)) if bin_width is None else float(bin_width)
+    slope, zb, Tb = gradient_fit(packing.positions[:, tw.axis], T, w, tw.cold)
+    keff_grad = Q_in / (area * slope) if slope > 0 else float("nan")  # [2-17] (M26)
+    timings["analysis"] = time.perf_counter() - t4
+    return KeffResult(keff_in, keff_grad, Q_in, Q_out, imbalance, T, q, flow, mom, slope, zb, Tb, tw.axis,
+                      tw.length, area, delta_T, units, cond, net, stats, packing, time.perf_counter() - t0, timings)
+
+
+__all__ = ["effective_conductivity", "KeffResult", "gradient_fit", "grain_heat", "hertz_radius_scale"]

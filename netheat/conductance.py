@@ -1,0 +1,351 @@
+"""The modified Batchelor-O'Brien unit conductance, (M1)-(M23) of model.md, vectorised over units.
+
+Per unit: geometry -> L_f (M11-M14) -> Kn, k_g', lambda (M8-M10) -> H_cont (M15-M19) -> alpha(lambda),
+R_cyl (M20-M21) -> G = 1 / R_total (M23). All lengths in m, conductivities in W/m/K, conductances in W/K.
+"""
+
+from __future__ import annotations
+
+import warnings
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+
+from .errors import InputError
+from .materials import Gas, Solid
+
+#: Range of lambda over which the alpha fit (M21) was calibrated by FE (paper Sec. 2.4).
+ALPHA_LAMBDA_RANGE = (4.0, 1e6)
+#: Regime thresholds of (M16) (xi) and (M19) (beta).
+XI_LOW, XI_HIGH = 0.01, 100.0
+BETA_LOW, BETA_HIGH = 1.0, 100.0
+
+MODELS = ("bob", "contact-radius")
+
+
+class AlphaRangeWarning(UserWarning):
+    """lambda lies outside the calibrated range of the alpha fit (M21); the documented clamp was applied."""
+
+
+# ---------------------------------------------------------------------------------------------- gas
+def accommodation(m_s: float, m_g: float):
+    """(M9) [2-4] Goodman accommodation a_T = 2.4 m_r/(1 + m_r)^2 and beta_T = (2 - a_T)/a_T, m_r = m_s/m_g.
+
+    Molar masses in any one unit (only the ratio enters).
+
+    Examples
+    --------
+    >>> a, b = accommodation(60.08, 4.0)
+    >>> round(a, 6), round(b, 4)
+    (0.140461, 13.2388)
+    """
+    m_r = m_s / m_g
+    a_T = 2.4 * m_r / (1.0 + m_r) ** 2
+    return a_T, (2.0 - a_T) / a_T
+
+
+def _mean_gap_term(r_k, r_eff, r_cont):
+    """Per-grain L_f term r_k[(t_e - t_c) - (sin t_e - sin t_c)]/(t_e - t_c), t_e = asin(r_eff/r_k),
+    t_c = asin(r_cont/r_k) (model.md section 4) [m]. r_k = inf (a wall) contributes 0."""
+    r_k = np.asarray(r_k, dtype=np.float64)
+    out = np.zeros(np.broadcast(r_k, r_eff, r_cont).shape)
+    fin = np.isfinite(r_k) & np.ones_like(out, bool)
+    rk = np.broadcast_to(r_k, out.shape)[fin]
+    se = np.minimum(np.broadcast_to(r_eff, out.shape)[fin] / rk, 1.0)
+    sc = np.minimum(np.broadcast_to(r_cont, out.shape)[fin] / rk, se)
+    te, tc = np.arcsin(se), np.arcsin(sc)
+    span = te - tc
+    with np.errstate(invalid="ignore", divide="ignore"):
+        val = rk * (span - (se - sc)) / span
+    # A contact disc as wide as the outer radius leaves no gas region: L_f -> 0.
+    out[fin] = np.where(span > 0, val, 0.0)
+    return out
+
+
+def feature_length(r_i, r_j, r_eff, r_cont, gap, wall_includes_h: bool = True):
+    """(M11)-(M14) [2-6]-[2-9] feature length L_f of the interstitial gas [m].
+
+    Separated units (r_cont = 0): L_f = h + sum_k term_k; contacting: sum_k term_k with t_c > 0. A wall
+    (r_j = inf) contributes nothing, so grain-wall units reduce to (M13)/(M14): L_f = h + r_i(1 - 2/pi), etc.
+    ``wall_includes_h=False`` drops the h of (M13) (model.md U4).
+
+    Examples
+    --------
+    >>> float(feature_length(1.15e-3, 1.15e-3, 1.15e-3, 0.0, 1e-6))  # model.md section 11, case A
+    0.000836774...
+    """
+    h = np.maximum(np.asarray(gap, dtype=np.float64), 0.0)
+    L = _mean_gap_term(r_i, r_eff, r_cont) + _mean_gap_term(r_j, r_eff, r_cont)
+    if not wall_includes_h:
+        h = np.where(np.isfinite(np.asarray(r_j)), h, 0.0)
+    return L + h
+
+
+def knudsen(mean_free_path: float, L_f):
+    """(M10) [2-5] Kn = MFP / L_f; infinite in vacuum or for L_f = 0."""
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.where(np.asarray(L_f) > 0, mean_free_path / np.asarray(L_f, dtype=np.float64), np.inf)
+
+
+def smoluchowski_conductivity(k_g: float, beta_T: float, Kn):
+    """(M8) [2-3] k_g' = k_g / (1 + 2 beta_T Kn) [W/m/K]; 0 for Kn = inf (vacuum).
+
+    Examples
+    --------
+    >>> round(float(smoluchowski_conductivity(0.151996, 13.2388, 2.4102e-4)), 6)
+    0.151032
+    """
+    Kn = np.asarray(Kn, dtype=np.float64)
+    with np.errstate(invalid="ignore"):
+        return np.where(np.isfinite(Kn), k_g / (1.0 + 2.0 * beta_T * Kn), 0.0)
+
+
+# ---------------------------------------------------------------------------------------------- BOB
+def bob_separated(k_g, lam, r_ij, h):
+    """(M15)-(M16) [2-1] H_cont of a separated unit [W/K].
+
+    xi = lambda^2 h / r_ij; H = pi k_g r_ij ln(lambda^2) for xi < 0.01, pi k_g r_ij ln(1 + r_ij/h) for xi > 100,
+    the smaller of the two otherwise (r := r_ij, U10). h = 0 gives ln(lambda^2). k_g = 0 (vacuum) gives 0.
+
+    Examples
+    --------
+    >>> float(bob_separated(0.151032, 7.94535, 1.15e-3, 1e-6))  # model.md section 11, case A
+    0.0022618...
+    """
+    k_g, lam, r_ij, h = np.broadcast_arrays(*(np.asarray(x, dtype=np.float64) for x in (k_g, lam, r_ij, h)))
+    out = np.zeros(k_g.shape)
+    gas = k_g > 0
+    kg, lm, r, hh = k_g[gas], lam[gas], r_ij[gas], h[gas]
+    ln_l2 = 2.0 * np.log(lm)
+    with np.errstate(divide="ignore"):
+        ln_gap = np.where(hh > 0, np.log1p(r / np.where(hh > 0, hh, 1.0)), np.inf)
+    xi = lm ** 2 * hh / r
+    val = np.where(xi < XI_LOW, ln_l2, np.where(xi > XI_HIGH, ln_gap, np.minimum(ln_l2, ln_gap)))
+    out[gas] = np.pi * kg * r * val
+    return out
+
+
+def _h_small(k_g, lam, r_ij, beta):
+    """(M18) pi k_g r_ij [ln lambda^2 + 0.22 beta^2 - 0.05 beta^2]."""
+    return np.pi * k_g * r_ij * (2.0 * np.log(lam) + 0.17 * beta ** 2)
+
+
+def _h_large(k_s, k_g, r_ij, r_cont):
+    """(M18) pi k_g r_ij [ln lambda^2 + 2 beta/pi - 2 ln beta] = 2 k_s r_cont + 2 pi k_g r_ij ln(r_ij/r_cont).
+
+    The second form is the same algebra and stays finite in vacuum (k_g = 0, lambda = inf)."""
+    return 2.0 * k_s * r_cont + 2.0 * np.pi * k_g * r_ij * np.log(r_ij / r_cont)
+
+
+def bob_contact(k_s, k_g, lam, r_ij, r_cont):
+    """(M17)-(M19) [2-2] H_cont of a contacting unit [W/K].
+
+    beta = lambda r_cont / r_ij; H_small below beta = 1, H_large above beta = 100, and between them the
+    straight line in beta from H_small(1) to H_large(100) (not a blend of both formulas at the current beta).
+
+    Examples
+    --------
+    >>> round(float(bob_contact(1.2, 0.151057, 7.94401, 1.15e-3, 50e-6)), 7)  # model.md section 11, case B
+    0.0022731
+    """
+    k_s, k_g, lam, r_ij, r_cont = np.broadcast_arrays(
+        *(np.asarray(x, dtype=np.float64) for x in (k_s, k_g, lam, r_ij, r_cont)))
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        beta = np.where(k_g > 0, lam * r_cont / r_ij, np.inf)
+    out = np.empty(k_s.shape)
+    lo = beta < BETA_LOW
+    hi = beta > BETA_HIGH
+    mid = ~(lo | hi)
+    out[lo] = _h_small(k_g[lo], lam[lo], r_ij[lo], beta[lo])
+    out[hi] = _h_large(k_s[hi], k_g[hi], r_ij[hi], r_cont[hi])
+    if np.any(mid):
+        kg, lm, r, ks = k_g[mid], lam[mid], r_ij[mid], k_s[mid]
+        h1 = _h_small(kg, lm, r, 1.0)
+        # H_large(beta = 100) at this unit's lambda: r_cont = 100 r_ij / lambda.
+        h100 = _h_large(ks, kg, r, BETA_HIGH * r / lm)
+        out[mid] = h1 + (beta[mid] - BETA_LOW) * (h100 - h1) / (BETA_HIGH - BETA_LOW)
+    return out
+
+
+# ---------------------------------------------------------------------------------------------- cylinders
+def alpha(lam, clamp: bool = True):
+    """(M21) [2-14] cylinder-radius ratio alpha = 1.312 lambda^-0.19.
+
+    The fit was calibrated for 4 <= lambda <= 1e6. With ``clamp=True`` (default) the lambda used here is clipped
+    to that range and alpha is capped at 1 (a cylinder no wider than the grain): below lambda = 4 the fit would
+    exceed 1, and as lambda -> inf (vacuum) it would go to 0 and cut every contact.
+
+    Examples
+    --------
+    >>> round(float(alpha(120.0)), 4), round(float(alpha(10.0)), 4)
+    (0.5283, 0.8471)
+    """
+    lam = np.asarray(lam, dtype=np.float64)
+    if clamp:
+        lam = np.clip(lam, *ALPHA_LAMBDA_RANGE)
+        return np.minimum(1.312 * lam ** -0.19, 1.0)
+    with np.errstate(divide="ignore"):
+        return 1.312 * lam ** -0.19
+
+
+def cylinder_resistance(r_k, k_s, alpha_, r_eff):
+    """(M20) [2-10] R_cyl,k = r_k / (k_s pi (alpha r_eff)^2) [K/W]; 0 for a wall (r_k = inf, isothermal).
+
+    Examples
+    --------
+    >>> round(float(cylinder_resistance(1.15e-3, 1.2, 0.88494, 1.15e-3)), 2)  # model.md section 11, case A
+    294.54
+    """
+    r_k = np.asarray(r_k, dtype=np.float64)
+    fin = np.isfinite(r_k)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        R = np.where(fin, np.where(fin, r_k, 0.0) / (k_s * np.pi * (alpha_ * r_eff) ** 2), 0.0)
+    return R
+
+
+# ---------------------------------------------------------------------------------------------- model
+@dataclass(frozen=True)
+class ContactModel:
+    """What conducts in a unit, and how.
+
+    Parameters
+    ----------
+    solid : Solid
+    gas : Gas
+    model : {'bob', 'contact-radius'}
+        'bob': the paper's modified BOB unit (M1-M23). 'contact-radius': LAMMPS's ``heat radius`` model,
+        G = 2 k_s r_cont for contacting units and nothing else (no gas, no cylinders), for cross-checks.
+    smoluchowski : bool
+        Use k_g' (M8); False sets k_g' = k_g (the paper's Fig. 12 "Smoluchowski off").
+    cylinders : bool
+        Include the cylindrical resistors R_cyl (M20).
+    gas_terms : bool
+        Include gas conduction in H_cont; False keeps only the solid contact 2 k_s r_cont.
+    alpha_clamp : bool
+        Clamp lambda in alpha to the calibrated range (see :func:`alpha`).
+    wall_includes_h : bool
+        Keep h in the grain-wall L_f (M13) (model.md U4).
+    contact_radius_scale : float
+        Factor on every r_cont, e.g. (E*_sim/E*_real)^(1/3) for a packing made at a softened modulus.
+
+    Examples
+    --------
+    >>> import netheat as nh
+    >>> ContactModel(nh.materials.GLASS, nh.Gas.helium(1e5, 300.0)).describe()
+    'bob (Smoluchowski on, cylinders on, gas on) glass in helium at 1e+05 Pa, 300 K'
+    """
+
+    solid: Solid
+    gas: Gas
+    model: str = "bob"
+    smoluchowski: bool = True
+    cylinders: bool = True
+    gas_terms: bool = True
+    alpha_clamp: bool = True
+    wall_includes_h: bool = True
+    contact_radius_scale: float = 1.0
+
+    def __post_init__(self):
+        if self.model not in MODELS:
+            raise InputError(f"model must be one of {', '.join(MODELS)}, got {self.model!r}", field="model",
+                             value=self.model)
+        s = float(self.contact_radius_scale)
+        if not (np.isfinite(s) and s > 0):
+            raise InputError(f"contact_radius_scale must be positive, got {s}", field="contact_radius_scale",
+                             value=s)
+
+    def describe(self) -> str:
+        if self.model == "contact-radius":
+            return f"contact-radius (Q = 2 k_s a dT, no gas) {self.solid.name}"
+        on = lambda b: "on" if b else "off"  # noqa: E731
+        return (f"bob (Smoluchowski {on(self.smoluchowski)}, cylinders {on(self.cylinders)}, gas "
+                f"{on(self.gas_terms and not self.gas.is_vacuum)}) {self.solid.name} in {self.gas.name} at "
+                f"{self.gas.pressure:.3g} Pa, {self.gas.temperature:.4g} K")
+
+    def replace(self, **kw) -> "ContactModel":
+        return replace(self, **kw)
+
+
+@dataclass(frozen=True, eq=False)
+class Conductances:
+    """Per-unit conductance G [W/K] and its parts (arrays over units)."""
+
+    G: np.ndarray
+    H_cont: np.ndarray
+    R_cyl_i: np.ndarray
+    R_cyl_j: np.ndarray
+    H_solid: np.ndarray  # the solid-contact share of H_cont, 2 k_s r_cont where beta >> 1 (diagnostic)
+    L_f: np.ndarray
+    Kn: np.ndarray
+    k_gas: np.ndarray
+    lam: np.ndarray
+    alpha: np.ndarray
+    r_cont: np.ndarray
+    model: ContactModel = field(repr=False)
+    n_alpha_clamped: int = 0
+
+
+def conductances(units, model: ContactModel) -> Conductances:
+    """G of every unit (M23): 1/G = 1/H_cont + R_cyl,i + R_cyl,j.
+
+    Examples
+    --------
+    >>> import netheat as nh
+    >>> from netheat.units import find_units
+    >>> u = find_units(nh.gallery.chain(2, 1.15e-3, gap=1e-6, wall_gap=1e-6))
+    >>> c = conductances(u, ContactModel(nh.materials.GLASS, nh.Gas.helium(1e5, 300.0)))
+    >>> [f"{g:.4e}" for g in c.G]   # model.md section 11: cases A (grain-grain) and C (grain-wall)
+    ['9.6974e-04', '1.9341e-03', '1.9341e-03']
+    """
+    solid, gas = model.solid.at(model.gas.temperature), model.gas
+    k_s = solid.k
+    r_cont = units.r_cont * model.contact_radius_scale
+    contact = units.overlap > 0
+    M = units.n_units
+    if model.model == "contact-radius":
+        G = np.where(contact, 2.0 * k_s * r_cont, 0.0)
+        z = np.zeros(M)
+        return Conductances(G, G.copy(), z, z.copy(), G.copy(), z.copy(), np.full(M, np.inf), z.copy(),
+                            np.full(M, np.inf), np.ones(M), r_cont, model)
+
+    gap = np.maximum(units.gap, 0.0)
+    L_f = feature_length(units.r_i, units.r_j, units.r_eff, np.where(contact, r_cont, 0.0), gap,
+                         model.wall_includes_h)
+    if not model.gas_terms or gas.is_vacuum:
+        k_g = np.zeros(M)
+        Kn = np.full(M, np.inf)
+    elif model.smoluchowski:
+        _, beta_T = accommodation(solid.molar_mass, gas.molar_mass)
+        Kn = knudsen(gas.mean_free_path, L_f)
+        k_g = smoluchowski_conductivity(gas.k, beta_T, Kn)
+    else:
+        Kn = knudsen(gas.mean_free_path, L_f)
+        k_g = np.full(M, gas.k)
+    with np.errstate(divide="ignore"):
+        lam = np.where(k_g > 0, k_s / np.where(k_g > 0, k_g, 1.0), np.inf)
+
+    H = np.empty(M)
+    sep = ~contact
+    H[sep] = bob_separated(k_g[sep], lam[sep], units.r_ij[sep], gap[sep])
+    H[contact] = bob_contact(k_s, k_g[contact], lam[contact], units.r_ij[contact], r_cont[contact])
+    H_solid = np.where(contact, 2.0 * k_s * r_cont, 0.0)
+
+    outside = (lam < ALPHA_LAMBDA_RANGE[0]) | (lam > ALPHA_LAMBDA_RANGE[1])
+    n_out = int(np.count_nonzero(outside & (H > 0)))
+    if model.cylinders:
+        a = alpha(lam, clamp=model.alpha_clamp)
+        if n_out and model.alpha_clamp:
+            warnings.warn(f"{n_out} of {M} units have lambda outside the alpha fit's calibrated range "
+                          f"[{ALPHA_LAMBDA_RANGE[0]:g}, {ALPHA_LAMBDA_RANGE[1]:g}] (lambda from {lam.min():.3g} to "
+                          f"{lam.max():.3g}); alpha uses lambda clipped to that range, capped at 1",
+                          AlphaRangeWarning, stacklevel=2)
+        R_i = cylinder_resistance(units.r_i, k_s, a, units.r_eff)
+        R_j = cylinder_resistance(units.r_j, k_s, a, units.r_eff)
+    else:
+        a = np.full(M, np.nan)
+        R_i = np.zeros(M)
+        R_j = np.zeros(M)
+    with np.errstate(divide="ignore"):
+        R_tot = np.where(H > 0, 1.0 / np.where(H > 0, H, 1.0) + R_i + R_j, np.inf)
+        G = np.where(np.isfinite(R_tot), 1.0 / R_tot, 0.0)
+    return Conductances(G, H, R_i, R_j, H_solid, L_f, Kn, k_g, lam, a, r_cont, model, n_out)
