@@ -255,8 +255,9 @@ def effective_conductivity(packing: Packing, solid: Solid, gas: Gas | None = Non
         Interstitial gas; default helium at 1 atm, 293.15 K. ``Gas.helium(0.0)`` is vacuum.
     axis : {'x', 'y', 'z'}
         Heat axis.
-    walls : {'box', 'tangent'}
-        Wall placement (see :func:`netheat.units.thermal_walls`).
+    walls : {'box', 'tangent', 'none'}
+        Wall placement (see :func:`netheat.units.thermal_walls`). 'none' (fully periodic packings only)
+        returns a :class:`netheat.periodic.PeriodicResult` with the 3x3 keff tensor instead.
     model : {'bob', 'contact-radius'} or ContactModel
         Conductance model; ``**model_options`` (smoluchowski, cylinders, gas_terms, ...) go to ContactModel.
     delta_T : float
@@ -301,6 +302,9 @@ def effective_conductivity(packing: Packing, solid: Solid, gas: Gas | None = Non
         cm = ContactModel(solid, gas, model=model, contact_radius_scale=scale, **model_options)
     if not (np.isfinite(delta_T) and delta_T > 0):
         raise InputError(f"delta_T must be positive, got {delta_T}", field="delta_T", value=delta_T)
+    if walls == "none":
+        from .periodic import periodic_conductivity
+        return periodic_conductivity(packing, cm, axis=axis, solver=solver, tol=tol)
     timings = {}
     units = find_units(packing, axis, walls)
     t1 = time.perf_counter()

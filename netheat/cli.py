@@ -54,8 +54,9 @@ def add_physics_arguments(p):
     p.add_argument("--pressure", type=_float("--pressure"), default=101325.0, help="gas pressure [Pa]; 0 = vacuum")
     p.add_argument("--temperature", type=_float("--temperature"), default=293.15, help="temperature [K]")
     p.add_argument("--axis", default="z", choices=["x", "y", "z"], help="heat axis (hot wall at its upper end)")
-    p.add_argument("--walls", default="box", choices=["box", "tangent"],
-                   help="box: stored walls or the box faces; tangent: tangent to the outermost grains")
+    p.add_argument("--walls", default="box", choices=["box", "tangent", "none"],
+                   help="box: stored walls or the box faces; tangent: tangent to the outermost grains; "
+                        "none: fully periodic cell, full keff tensor")
     p.add_argument("--model", default="bob", choices=["bob", "contact-radius"])
     p.add_argument("--no-smoluchowski", action="store_true", help="k_g' = k_g (paper Fig. 12)")
     p.add_argument("--solver", default="rs", choices=["rs", "sa", "jacobi-cg", "direct", "auto"])
@@ -108,9 +109,13 @@ def grain_table(res) -> str:
     """CSV text of the per-grain results of a keff solve: id, position, radius, T, Q_flow, heat moment."""
     pk = res.packing
     cols = {"id": pk.ids, "x": pk.positions[:, 0], "y": pk.positions[:, 1], "z": pk.positions[:, 2],
-            "radius": pk.radii, "temperature": res.temperature, "Q_flow": res.heat_flow,
-            "heat_moment_x": res.heat_moment[:, 0], "heat_moment_y": res.heat_moment[:, 1],
-            "heat_moment_z": res.heat_moment[:, 2]}
+            "radius": pk.radii}
+    if hasattr(res, "fluctuation"):  # periodic cell: the periodic temperature fluctuation per unit gradient
+        cols.update({f"phi_{a}": res.fluctuation[:, k] for k, a in enumerate("xyz")})
+    else:
+        cols.update({"temperature": res.temperature, "Q_flow": res.heat_flow,
+                     "heat_moment_x": res.heat_moment[:, 0], "heat_moment_y": res.heat_moment[:, 1],
+                     "heat_moment_z": res.heat_moment[:, 2]})
     lines = [",".join(cols)]
     data = np.column_stack([np.asarray(v, dtype=np.float64) for v in cols.values()])
     for row, gid in zip(data, pk.ids):

@@ -105,7 +105,8 @@ class Units:
         Unit vector from grain i towards j (or towards the wall).
     x_contact : (M, 3) float64
         From the centre of i to the contact point (radical plane for grain pairs, wall foot point) [m].
-    walls : ThermalWalls
+    walls : ThermalWalls or None
+        None for a periodic cell (``walls='none'``).
     """
 
     i: np.ndarray
@@ -120,7 +121,7 @@ class Units:
     r_cont: np.ndarray
     normal: np.ndarray
     x_contact: np.ndarray
-    walls: ThermalWalls
+    walls: ThermalWalls | None
     n_grains: int
 
     @property
@@ -166,8 +167,8 @@ def find_units(packing: Packing, axis="z", walls: str = "box", eta: float = ETA)
     packing : Packing
     axis : {'x', 'y', 'z'}
         Heat axis: the hot and cold walls are normal to it.
-    walls : {'box', 'tangent'}
-        Where the walls stand (see :func:`thermal_walls`).
+    walls : {'box', 'tangent', 'none'}
+        Where the walls stand (see :func:`thermal_walls`); 'none' finds grain-grain units only (periodic cells).
     eta : float
         Cutoff factor of (M5).
 
@@ -178,7 +179,7 @@ def find_units(packing: Packing, axis="z", walls: str = "box", eta: float = ETA)
     >>> u.n_units, int((u.wall >= 0).sum())
     (4, 2)
     """
-    tw = thermal_walls(packing, axis, walls)
+    tw = None if walls == "none" else thermal_walls(packing, axis, walls)
     pos, rad = packing.positions, packing.radii
     rmax = float(rad.max())
     # r_ij <= 2 max(r), so D <= r_i + r_j + eta r_ij <= (2 + 2 eta) rmax bounds every candidate.
@@ -199,14 +200,16 @@ def find_units(packing: Packing, axis="z", walls: str = "box", eta: float = ETA)
     x_c = nrm * xi[:, None]
 
     # Grain-wall units: r_iw = 2 r_i and the cutoff h <= eta r_iw (model.md U7).
-    a = tw.axis
+    a = axis_index(axis) if tw is None else tw.axis
     z = pos[:, a]
     parts_w = []
-    for role, zw, sign in ((COLD, tw.cold, -1.0), (HOT, tw.hot, 1.0)):
+    for role, zw, sign in (() if tw is None else ((COLD, tw.cold, -1.0), (HOT, tw.hot, 1.0))):
         Dw = np.abs(zw - z)
         dw = rad - Dw
         kw = np.flatnonzero(-dw <= eta * 2.0 * rad)
         parts_w.append((kw, np.full(kw.size, role, np.int8), Dw[kw], dw[kw], sign))
+    if not parts_w:
+        parts_w = [(np.zeros(0, np.int64), np.zeros(0, np.int8), np.zeros(0), np.zeros(0), 1.0)]
     iw = np.concatenate([p[0] for p in parts_w])
     roles = np.concatenate([p[1] for p in parts_w])
     Dw = np.concatenate([p[2] for p in parts_w])

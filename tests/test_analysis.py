@@ -184,3 +184,38 @@ def test_grain_conductivity_simple_cubic(glass, helium_1atm_300):
     assert np.allclose(res.anisotropy(kz[interior]), 0, atol=1e-6)
     # Q_flow (M31): every interior grain passes the column heat
     assert np.allclose(res.heat_flow[interior], res.heat_inflow / 9, rtol=1e-8)
+
+
+def test_periodic_simple_cubic_tensor_is_analytic(glass, helium_1atm_300):
+    """Fully periodic SC: K = (G_gg / s) I exactly."""
+    h = 1e-6
+    pk = nh.gallery.simple_cubic((3, 4, 5), R, gap=h, periodic=(True, True, True))
+    res = nh.effective_conductivity(pk, glass, helium_1atm_300, walls="none", tol=1e-12)
+    G = res.conductance.G.max()
+    assert np.allclose(res.keff_tensor, np.eye(3) * G / (2 * R + h), rtol=1e-9, atol=1e-12 * G / R)
+
+
+def test_periodic_random_tensor_symmetric_and_matches_walled(glass, helium_1atm_300):
+    """A random periodic cell: symmetric tensor; its zz entry agrees with the walled bulk value (gradient
+    keff of the same cell between walls, which leaves out the wall resistances)."""
+    cell = nh.gallery.random_dense(1200, R, phi=0.58, seed=11, periodic=(True, True, True))
+    per = nh.effective_conductivity(cell, glass, helium_1atm_300, walls="none", tol=1e-12)
+    assert per.asymmetry < 1e-8
+    K = per.keff_tensor
+    assert np.all(np.linalg.eigvalsh((K + K.T) / 2) > 0)
+    # Walled: stack the periodic cell 3 times along z, and cut the middle copy's ends free of walls.
+    L = cell.box.lengths
+    pos = np.vstack([cell.positions + [0, 0, k * L[2]] for k in range(3)])
+    box = nh.Box([0, 0, -0.0], [L[0], L[1], 3 * L[2]], (True, True, False))
+    rad = np.tile(cell.radii, 3)
+    keep = (pos[:, 2] > rad) & (pos[:, 2] < 3 * L[2] - rad)
+    walled = nh.Packing(pos[keep], rad[keep], box=box)
+    w = nh.effective_conductivity(walled, glass, helium_1atm_300, tol=1e-12)
+    # The fitted gradient of a walled bed still sees the less dense layers next to the walls (cut grains)
+    assert w.keff_gradient == pytest.approx(K[2, 2], rel=0.02)
+    assert w.keff_inflow < w.keff_gradient  # wall resistances lower the inflow value
+
+
+def test_periodic_needs_all_axes_periodic(random_bed, glass, helium_1atm_300):
+    with pytest.raises(nh.InputError, match="periodic on all three"):
+        nh.effective_conductivity(random_bed, glass, helium_1atm_300, walls="none")

@@ -1,0 +1,150 @@
+"""Periodic cells: the full keff tensor from one cell with no walls (``walls='none'``).
+
+A macroscopic gradient g is imposed through the periodic images: T_i = g . x_i + phi_i with phi periodic. The
+steady state sum_j G_ij (T_j - T_i) = 0 becomes L phi = b with b_i = sum_j G_ij g . r_ij, where r_ij is the
+minimum-image vector from i to j and L the weighted graph Laplacian. L has a constant null space on every
+connected component; fixing phi at one grain per component removes it and leaves an SPD system. The mean heat
+flux is q = (1/V) sum_units Q_ij r_ij with Q_ij = G_ij (T_i - T_j), and keff = -dq/dg: one solve (with one
+AMG hierarchy) per column of the 3x3 tensor.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.sparse as sp
+from scipy.sparse.csgraph import connected_components
+
+from .conductance import ContactModel, Conductances, conductances
+from .errors import InputError, SolverError
+from .network import laplacian
+from .packing import Packing, axis_index
+from .solve import SolveStats, solve_linear
+from .units import Units, find_units
+
+
+@dataclass
+class PeriodicResult:
+    """keff tensor of a fully periodic cell, with the fluctuation field of each imposed gradient."""
+
+    keff_tensor: np.ndarray
+    fluctuation: np.ndarray  # (N, 3): phi for unit gradients along x, y, z [K per K/m = m]
+    asymmetry: float  # max |K - K^T| / max |K|
+    units: Units = field(repr=False)
+    conductance: Conductances = field(repr=False)
+    stats: list = field(repr=False)
+    packing: Packing = field(repr=False)
+    n_clusters: int = 1
+    n_isolated: int = 0
+    axis: int = 2
+    seconds: float = 0.0
+    timings: dict = field(default_factory=dict)
+
+    @property
+    def keff(self) -> float:
+        """K[axis, axis] [W/m/K]."""
+        return float(self.keff_tensor[self.axis, self.axis])
+
+    def to_dict(self) -> dict:
+        u = self.units
+        st = self.stats
+        n_cont = int(np.count_nonzero(u.contacting))
+        L = self.packing.box.lengths
+        a = self.axis
+        area = float(np.prod(np.delete(L, a)))
+        return {
+            "keff_tensor": self.keff_tensor.tolist(),
+            "keff_inflow": self.keff, "keff_gradient": self.keff,
+            "keff_note": "periodic cell: keff_inflow and keff_gradient both report keff_tensor[axis][axis]",
+            "heat_inflow": self.keff * area / L[a], "heat_outflow": self.keff * area / L[a],
+            "tensor_asymmetry": self.asymmetry,
+            "n_grains": self.packing.n_grains, "n_units": u.n_units, "n_contacts": n_cont,
+            "n_gaps": u.n_units - n_cont, "n_wall_units": 0, "n_floating": self.n_isolated,
+            "n_clusters": self.n_clusters,
+            "solver": st[0].solver, "iterations": int(sum(s.iterations for s in st)),
+            "residual": float(max(s.residual for s in st)), "energy_imbalance": float(max(s.residual for s in st)),
+            "seconds": self.seconds, "solve_seconds": float(sum(s.seconds for s in st)), "timings": self.timings,
+            "axis": "xyz"[a], "model": self.conductance.model.describe(),
+        }
+
+    def summary(self) -> str:
+        K = self.keff_tensor
+        rows = "\n".join("    [" + "  ".join(f"{v:10.6g}" for v in r) + "]" for r in K)
+        d = self.to_dict()
+        return (f"keff tensor (periodic cell) [W/m/K]:\n{rows}\n"
+                f"keff_{'xyz'[self.axis]}{'xyz'[self.axis]} = {self.keff:.6g} W/m/K; asymmetry {self.asymmetry:.1e}\n"
+                f"model {d['model']}\ngrains {d['n_grains']}, units {d['n_units']} (contacts {d['n_contacts']}, gaps "
+                f"{d['n_gaps']}), clusters {d['n_clusters']}, isolated grains {d['n_floating']}\n"
+                f"solver {d['solver']}: {d['iterations']} iterations in 3 solves, residual {d['residual']:.1e}, "
+                f"{d['solve_seconds']:.3f} s (total {d['seconds']:.3f} s)")
+
+
+def periodic_conductivity(packing: Packing, model: ContactModel, axis="z", solver: str = "rs",
+                          tol: float = 1e-10) -> PeriodicResult:
+    """The 3x3 keff tensor of a fully periodic packing [W/m/K].
+
+    Examples
+    --------
+    >>> import netheat as nh
+    >>> pk = nh.gallery.simple_cubic((3, 3, 3), 1.15e-3, gap=1e-6, periodic=(True, True, True))
+    >>> cm = nh.ContactModel(nh.materials.GLASS, nh.Gas.helium(1e5, 300.0))
+    >>> res = periodic_conductivity(pk, cm)
+    >>> round(float(res.keff_tensor[2, 2]), 4), round(float(abs(res.keff_tensor[0, 1])), 12)
+    (0.4214, 0.0)
+    """
+    t0 = time.perf_counter()
+    if not all(packing.box.periodic):
+        raise InputError(f"walls='none' needs a packing periodic on all three axes, got periodic flags "
+                         f"{packing.box.periodic}", field="walls", value="none", path=packing.source)
+    a = axis_index(axis)
+    units = find_units(packing, a, "none")
+    t1 = time.perf_counter()
+    cond = conductances(units, model)
+    t2 = time.perf_counter()
+    n = packing.n_grains
+    G = cond.G
+    on = G > 0
+    i, j, Gc = units.i[on], units.j[on], G[on]
+    rvec = units.normal[on] * units.distance[on, None]  # minimum-image vector i -> j
+    L = laplacian(n, i, j, Gc)
+    n_comp, label = connected_components(sp.coo_matrix((np.ones(i.size), (i, j)), shape=(n, n)), directed=False)
+    sizes = np.bincount(label, minlength=n_comp)
+    # One pinned grain (phi = 0) per component removes the constant null space.
+    pinned = np.zeros(n, bool)
+    first = np.full(n_comp, -1)
+    first[label[::-1]] = np.arange(n)[::-1]
+    pinned[first] = True
+    free = ~pinned
+    idx = np.full(n, -1)
+    idx[free] = np.arange(np.count_nonzero(free))
+    A = L[free][:, free].tocsr()
+    t3 = time.perf_counter()
+    V = packing.box.volume
+    K = np.zeros((3, 3))
+    phis = np.zeros((n, 3))
+    stats = []
+    for c in range(3):
+        gdotr = rvec[:, c]  # unit gradient along c
+        b = np.bincount(i, Gc * gdotr, n) - np.bincount(j, Gc * gdotr, n)
+        phi = np.zeros(n)
+        if A.shape[0]:
+            x, st = solve_linear(A, b[free], solver=solver, tol=tol)
+            phi[free] = x
+        else:
+            st = SolveStats(solver, 0, 0.0, 0.0, tol=tol)
+        stats.append(st)
+        phis[:, c] = phi
+        dT = gdotr + phi[j] - phi[i]  # T_j - T_i
+        Q = -Gc * dT  # heat from i to j
+        q = (Q[:, None] * rvec).sum(axis=0) / V
+        K[:, c] = -q
+    t4 = time.perf_counter()
+    scale = np.max(np.abs(K))
+    if not np.all(np.isfinite(K)):
+        raise SolverError("the keff tensor is not finite", solver=solver)
+    asym = float(np.max(np.abs(K - K.T)) / scale) if scale > 0 else 0.0
+    return PeriodicResult(K, phis, asym, units, cond, stats, packing, int(n_comp), int(np.count_nonzero(sizes == 1)),
+                          a, time.perf_counter() - t0,
+                          {"units": t1 - t0, "conductances": t2 - t1, "assembly": t3 - t2, "solve": t4 - t3})
