@@ -36,6 +36,8 @@ class Network:
     n_floating_clusters : int
     T_cold, T_hot : float
         Wall temperatures [K].
+    g_cold, g_hot : (n,) float64
+        Each active grain's total conductance to the cold and to the hot wall [W/K].
     """
 
     A: sp.csr_matrix
@@ -46,6 +48,13 @@ class Network:
     n_floating_clusters: int
     T_cold: float
     T_hot: float
+    g_cold: np.ndarray
+    g_hot: np.ndarray
+
+    def wall_heat(self, x):
+        """(Q_in, Q_out) [W]: heat from the hot wall into the grains and from the grains into the cold wall,
+        for reduced temperatures x."""
+        return float(np.dot(self.g_hot, self.T_hot - x)), float(np.dot(self.g_cold, x - self.T_cold))
 
     @property
     def n_floating(self) -> int:
@@ -116,10 +125,11 @@ def assemble(units, G, T_cold: float = 0.0, T_hot: float = 1.0) -> Network:
     keep = active[i]
     na = int(np.count_nonzero(active))
     L = laplacian(na, index[i[keep]], index[j[keep]], Ggg[keep])
-    diag_w = np.bincount(index[iw], Gw, na).astype(np.float64)
-    T_w = np.where(role == HOT, T_hot, T_cold)
-    b = np.bincount(index[iw], Gw * T_w, na).astype(np.float64)
-    A = (L + sp.diags(diag_w)).tocsr()
+    hot = role == HOT
+    g_hot = np.bincount(index[iw[hot]], Gw[hot], na).astype(np.float64)
+    g_cold = np.bincount(index[iw[~hot]], Gw[~hot], na).astype(np.float64)
+    b = g_hot * T_hot + g_cold * T_cold
+    A = (L + sp.diags(g_hot + g_cold)).tocsr()
     A.sum_duplicates()
     A.sort_indices()
-    return Network(A, b, active, index, floating, n_float_clusters, float(T_cold), float(T_hot))
+    return Network(A, b, active, index, floating, n_float_clusters, float(T_cold), float(T_hot), g_cold, g_hot)
