@@ -163,7 +163,7 @@ def explicit_step_limit(A, C) -> float:
     >>> import scipy.sparse as sp
     >>> A = sp.diags([-np.ones(9), 2 * np.ones(10), -np.ones(9)], [-1, 0, 1], format="csr")
     >>> round(explicit_step_limit(A, np.ones(10)), 4)  # 2 / (2 + 2 cos(pi/11))
-    0.5057
+    0.5103
     """
     s = 1.0 / np.sqrt(np.asarray(C, dtype=np.float64))
     S = sp.diags(s)
