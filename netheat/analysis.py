@@ -83,6 +83,7 @@ class KeffResult:
     packing: Packing = field(repr=False)
     seconds: float = 0.0
     timings: dict = field(default_factory=dict)
+    auto: dict | None = None
 
     # ----------------------------------------------------------------- counts
     @property
@@ -163,7 +164,15 @@ class KeffResult:
             "contact_radius_scale": c.model.contact_radius_scale,
             "n_alpha_clamped": c.n_alpha_clamped,
             "lambda_median": float(np.median(c.lam[np.isfinite(c.lam)])) if np.isfinite(c.lam).any() else None,
+            "pathways": self.pathways,
+            **({"auto": self.auto} if self.auto is not None else {}),
         }
+
+    @property
+    def pathways(self) -> dict:
+        """Heat shares by pathway (:func:`netheat.pathways.pathway_shares`)."""
+        from .pathways import pathway_shares
+        return pathway_shares(self)
 
     def summary(self) -> str:
         """A human-readable summary."""
@@ -182,6 +191,12 @@ class KeffResult:
         if d["n_alpha_clamped"]:
             lines.append(f"note: {d['n_alpha_clamped']} units had lambda outside the alpha fit's range [4, 1e6]; "
                          "alpha used the clamped lambda")
+        s = d["pathways"]
+        lines.append(f"heat shares: solid contact {s['solid_contact']:.1%}, gas around contacts "
+                     f"{s['gas_contacting']:.1%}, gas across gaps {s['gas_separated']:.1%}")
+        if self.auto is not None:
+            lines.append(f"model auto: chose {self.auto['chosen']}, keff {self.auto['error']:.2%} from the full model "
+                         f"(tolerance {self.auto['tolerance']:.0%})")
         if d["contact_radius_scale"] != 1.0:
             lines.append(f"note: contact radii scaled by {d['contact_radius_scale']:.6g} (real-modulus Hertz)")
         return "\n".join(lines)
@@ -243,7 +258,8 @@ def grain_heat(units: Units, G, T, T_cold: float, T_hot: float):
 def effective_conductivity(packing: Packing, solid: Solid, gas: Gas | None = None, axis="z", walls: str = "box",
                            model="bob", delta_T: float = 1.0, solver: str = "rs", tol: float = 1e-10,
                            balance_tol: float | None = None, bin_width: float | None = None,
-                           real_contact_radius: bool = True, **model_options) -> KeffResult:
+                           real_contact_radius: bool = True, auto_tolerance: float = 0.01,
+                           **model_options) -> KeffResult:
     """Effective conductivity of a packing between isothermal hot (upper) and cold walls: one SPD solve.
 
     Parameters
@@ -258,8 +274,11 @@ def effective_conductivity(packing: Packing, solid: Solid, gas: Gas | None = Non
     walls : {'box', 'tangent', 'none'}
         Wall placement (see :func:`netheat.units.thermal_walls`). 'none' (fully periodic packings only)
         returns a :class:`netheat.periodic.PeriodicResult` with the 3x3 keff tensor instead.
-    model : {'bob', 'contact-radius'} or ContactModel
+    model : {'bob', 'contact-radius', 'auto'} or ContactModel
         Conductance model; ``**model_options`` (smoluchowski, cylinders, gas_terms, ...) go to ContactModel.
+        'auto' solves the full BOB model and the reduced ones of :data:`netheat.pathways.REDUCED_MODELS`
+        and returns the simplest whose keff lies within ``auto_tolerance`` of the full one, with
+        ``result.auto`` holding the choice and its measured error.
     delta_T : float
         Wall temperature difference [K]; the walls sit at T_gas -+ delta_T/2.
     solver : {'rs', 'sa', 'jacobi-cg', 'direct', 'auto'}
@@ -299,7 +318,12 @@ def effective_conductivity(packing: Packing, solid: Solid, gas: Gas | None = Non
         cm = model
     else:
         scale = hertz_radius_scale(packing, solid) if real_contact_radius else 1.0
-        cm = ContactModel(solid, gas, model=model, contact_radius_scale=scale, **model_options)
+        cm = ContactModel(solid, gas, model="bob" if model == "auto" else model, contact_radius_scale=scale,
+                          **model_options)
+        if model == "auto":
+            from .pathways import auto_model
+            return auto_model(packing, cm, auto_tolerance, axis=axis, walls=walls, delta_T=delta_T, solver=solver,
+                              tol=tol, balance_tol=balance_tol, bin_width=bin_width)
     if not (np.isfinite(delta_T) and delta_T > 0):
         raise InputError(f"delta_T must be positive, got {delta_T}", field="delta_T", value=delta_T)
     if walls == "none":

@@ -57,7 +57,11 @@ def add_physics_arguments(p):
     p.add_argument("--walls", default="box", choices=["box", "tangent", "none"],
                    help="box: stored walls or the box faces; tangent: tangent to the outermost grains; "
                         "none: fully periodic cell, full keff tensor")
-    p.add_argument("--model", default="bob", choices=["bob", "contact-radius"])
+    p.add_argument("--model", default="bob", choices=["bob", "contact-radius", "auto"],
+                   help="auto: the simplest model within --auto-tolerance of the full BOB keff (measured)")
+    p.add_argument("--auto-tolerance", type=_float("--auto-tolerance"), default=0.01)
+    p.add_argument("--audit", action="store_true",
+                   help="also solve with each term switched off and report its effect on keff")
     p.add_argument("--no-smoluchowski", action="store_true", help="k_g' = k_g (paper Fig. 12)")
     p.add_argument("--solver", default="rs", choices=["rs", "sa", "jacobi-cg", "direct", "auto"])
     p.add_argument("--tol", type=_float("--tol"), default=1e-10, help="relative residual target")
@@ -78,10 +82,16 @@ def _run_keff(packing, args, t_read=0.0):
         warnings.simplefilter("always")
         res = effective_conductivity(packing, solid, gas, axis=args.axis, walls=args.walls, model=args.model,
                                      delta_T=args.delta_t, solver=args.solver, tol=args.tol,
-                                     smoluchowski=not args.no_smoluchowski)
-    res.seconds += t_read
-    res.timings["read"] = t_read
-    out = res.to_dict()
+                                     smoluchowski=not args.no_smoluchowski, auto_tolerance=args.auto_tolerance)
+        res.seconds += t_read
+        res.timings["read"] = t_read
+        out = res.to_dict()
+        if args.audit:
+            from .pathways import audit
+            a = audit(packing, res.conductance.model, full=res, axis=args.axis, walls=args.walls,
+                      solver=args.solver, tol=args.tol)
+            out["audit"] = a.to_dict()
+            res.audit_text = a.summary()
     out["warnings"] = [str(w.message) for w in caught]
     return res, out
 
@@ -100,7 +110,7 @@ def cmd_keff(args):
         from .io import atomic_write_text
         atomic_write_text(args.grains, grain_table(res), overwrite=args.overwrite)
         out["grains_file"] = str(args.grains)
-    text = f"{args.packing}: {pk!r}\n" + res.summary()
+    text = f"{args.packing}: {pk!r}\n" + res.summary() + ("\n" + res.audit_text if args.audit else "")
     text += "".join(f"\nwarning: {w}" for w in out["warnings"])
     return out, text
 
@@ -133,6 +143,7 @@ def cmd_demo(args):
     out["scene"] = f"random dense bed of {pk.n_grains} glass grains (d = 2.3 mm), x/y periodic, walls on z"
     out["packing_seconds"] = t_make
     text = (f"netheat demo: {out['scene']}, made in {t_make:.2f} s\n" + res.summary()
+            + ("\n" + res.audit_text if args.audit else "")
             + "".join(f"\nwarning: {w}" for w in out["warnings"]))
     return out, text
 

@@ -167,6 +167,31 @@ def bob_contact(k_s, k_g, lam, r_ij, r_cont):
     return out
 
 
+def bob_contact_solid_part(k_s, k_g, lam, r_ij, r_cont):
+    """The solid-contact term of (M18)-(M19): pi k_g r_ij A_c with A_c = 0.22 beta^2 (beta < 1), 2 beta / pi
+    (beta > 100, i.e. 2 k_s r_cont) and the same straight line in beta in between [W/K].
+
+    In the Cheng-Yu-Zulli form H = pi k_g r_ij (A_g + A_c + dA_g) of (M18), A_c is the contact term; the rest,
+    A_g + dA_g, is gas conduction through the gap around the contact disc. In vacuum it is all of H.
+
+    Examples
+    --------
+    >>> round(float(bob_contact_solid_part(1.2, 1.2e-4, 1e4, 1e-3, 5e-5)), 9)  # beta = 500: 2 k_s r_cont
+    0.00012
+    """
+    k_s, k_g, lam, r_ij, r_cont = np.broadcast_arrays(
+        *(np.asarray(x, dtype=np.float64) for x in (k_s, k_g, lam, r_ij, r_cont)))
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        beta = np.where(k_g > 0, lam * r_cont / r_ij, np.inf)
+    out = 2.0 * k_s * r_cont  # beta > 100 and vacuum
+    lo = beta < BETA_LOW
+    out = np.where(lo, np.pi * k_g * r_ij * 0.22 * np.where(lo, beta, 0.0) ** 2, out)
+    mid = (beta >= BETA_LOW) & (beta <= BETA_HIGH)
+    a1 = np.pi * k_g * r_ij * 0.22
+    a100 = 2.0 * k_s * BETA_HIGH * r_ij / np.where(mid, lam, 1.0)
+    return np.where(mid, a1 + (beta - BETA_LOW) * (a100 - a1) / (BETA_HIGH - BETA_LOW), out)
+
+
 # ---------------------------------------------------------------------------------------------- cylinders
 def alpha(lam, clamp: bool = True):
     """(M21) [2-14] cylinder-radius ratio alpha = 1.312 lambda^-0.19.
@@ -274,7 +299,7 @@ class Conductances:
     H_cont: np.ndarray
     R_cyl_i: np.ndarray
     R_cyl_j: np.ndarray
-    H_solid: np.ndarray  # the solid-contact share of H_cont, 2 k_s r_cont where beta >> 1 (diagnostic)
+    H_solid: np.ndarray  # the solid-contact term pi k_g r_ij A_c of H_cont (bob_contact_solid_part); 0 for gaps
     L_f: np.ndarray
     Kn: np.ndarray
     k_gas: np.ndarray
@@ -328,7 +353,8 @@ def conductances(units, model: ContactModel) -> Conductances:
     sep = ~contact
     H[sep] = bob_separated(k_g[sep], lam[sep], units.r_ij[sep], gap[sep])
     H[contact] = bob_contact(k_s, k_g[contact], lam[contact], units.r_ij[contact], r_cont[contact])
-    H_solid = np.where(contact, 2.0 * k_s * r_cont, 0.0)
+    H_solid = np.zeros(M)
+    H_solid[contact] = bob_contact_solid_part(k_s, k_g[contact], lam[contact], units.r_ij[contact], r_cont[contact])
 
     outside = (lam < ALPHA_LAMBDA_RANGE[0]) | (lam > ALPHA_LAMBDA_RANGE[1])
     n_out = int(np.count_nonzero(outside & (H > 0)))
