@@ -11,15 +11,16 @@ Examples
 True
 """
 
-from . import gallery, io, materials
+from . import gallery, io, materials, plot
 from .analysis import KeffResult, effective_conductivity
 from .conductance import ContactModel
 from .errors import InputError, NetheatError, SolverError
 from .io import read_packing, write_packing
 from .materials import Gas, Solid
 from .packing import Box, Cylinder, Packing, PlaneWall
+from .structure import Structure, structure  # noqa: E402  (nh.structure is the function)
 
 __version__ = "0.1.0"
 
 __all__ = ["effective_conductivity", "KeffResult", "ContactModel", "Packing", "Box", "Cylinder", "PlaneWall", "read_packing", "write_packing", "Solid", "Gas",
-           "materials", "gallery", "io", "InputError", "SolverError", "NetheatError"]
+           "materials", "gallery", "io", "plot", "structure", "Structure", "InputError", "SolverError", "NetheatError"]

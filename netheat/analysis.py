@@ -122,6 +122,18 @@ class KeffResult:
                              field="voronoi_volume")
         return self.heat_moment / (V[:, None] * self.gradient)
 
+    def grain_transport(self, structure=None) -> dict:
+        """Per-grain transport (paper Sec. 4): ``k_z`` (N, 3) [W/m/K] (M28)-(M29) with n_i from the Voronoi
+        volumes of ``structure`` (computed with :func:`netheat.structure` if not given), ``k_zz_over_ks``,
+        ``theta_z`` [rad] (M30) and ``Q_flow`` [W] (M31)."""
+        if structure is None:
+            from .structure import structure as compute_structure
+            structure = compute_structure(self.packing)
+        k = self.grain_conductivity(structure.voronoi_volume)
+        ks = self.conductance.model.solid.at(self.conductance.model.gas.temperature).k
+        return {"k_z": k, "k_zz_over_ks": k[:, 2] / ks, "theta_z": self.anisotropy(k), "Q_flow": self.heat_flow,
+                "structure": structure}
+
     @staticmethod
     def anisotropy(k_z) -> np.ndarray:
         """(M30) theta_z = arccos(k_zz / |k_z|) [rad] of (N, 3) grain conductivity vectors along z."""

@@ -107,7 +107,8 @@ def cmd_keff(args):
     out["warnings"] = [str(w.message) for w in caught] + out["warnings"]
     out["packing"] = str(args.packing)
     if args.grains:
-        from .io import atomic_write_text
+        from .io import atomic_write_text, check_writable
+        check_writable(args.grains, args.overwrite)
         atomic_write_text(args.grains, grain_table(res), overwrite=args.overwrite)
         out["grains_file"] = str(args.grains)
     text = f"{args.packing}: {pk!r}\n" + res.summary() + ("\n" + res.audit_text if args.audit else "")
@@ -116,21 +117,19 @@ def cmd_keff(args):
 
 
 def grain_table(res) -> str:
-    """CSV text of the per-grain results of a keff solve: id, position, radius, T, Q_flow, heat moment."""
-    pk = res.packing
-    cols = {"id": pk.ids, "x": pk.positions[:, 0], "y": pk.positions[:, 1], "z": pk.positions[:, 2],
-            "radius": pk.radii}
+    """CSV text of the per-grain results of a keff solve, with the structure columns (netheat.structure):
+    id, x, y, z, radius, S6, q6, phi_V, voronoi_volume, surface, ..., temperature, Q_flow, k_zx, k_zy, k_zz,
+    k_zz_over_ks, theta_z."""
+    from .structure import format_csv, grain_columns, structure
+    st = structure(res.packing)
     if hasattr(res, "fluctuation"):  # periodic cell: the periodic temperature fluctuation per unit gradient
-        cols.update({f"phi_{a}": res.fluctuation[:, k] for k, a in enumerate("xyz")})
+        extra = {f"phi_{a}": res.fluctuation[:, k] for k, a in enumerate("xyz")}
     else:
-        cols.update({"temperature": res.temperature, "Q_flow": res.heat_flow,
-                     "heat_moment_x": res.heat_moment[:, 0], "heat_moment_y": res.heat_moment[:, 1],
-                     "heat_moment_z": res.heat_moment[:, 2]})
-    lines = [",".join(cols)]
-    data = np.column_stack([np.asarray(v, dtype=np.float64) for v in cols.values()])
-    for row, gid in zip(data, pk.ids):
-        lines.append(f"{gid}," + ",".join(f"{v:.17g}" for v in row[1:]))
-    return "\n".join(lines) + "\n"
+        tr = res.grain_transport(st)
+        extra = {"temperature": res.temperature, "Q_flow": tr["Q_flow"], "k_zx": tr["k_z"][:, 0],
+                 "k_zy": tr["k_z"][:, 1], "k_zz": tr["k_z"][:, 2], "k_zz_over_ks": tr["k_zz_over_ks"],
+                 "theta_z": tr["theta_z"]}
+    return format_csv(grain_columns(st, extra))
 
 
 def cmd_demo(args):

@@ -219,3 +219,19 @@ def test_periodic_random_tensor_symmetric_and_matches_walled(glass, helium_1atm_
 def test_periodic_needs_all_axes_periodic(random_bed, glass, helium_1atm_300):
     with pytest.raises(nh.InputError, match="periodic on all three"):
         nh.effective_conductivity(random_bed, glass, helium_1atm_300, walls="none")
+
+
+def test_grain_transport_with_voronoi_volumes(glass, helium_1atm_300):
+    """k_z from netheat.structure's Voronoi cells: interior simple-cubic cells are s^3, so k_zz = G_gg / s."""
+    h = 1e-6
+    pk = nh.gallery.simple_cubic((4, 4, 5), R, gap=h, periodic=(True, True, False))
+    res = nh.effective_conductivity(pk, glass, helium_1atm_300, tol=1e-13)
+    tr = res.grain_transport()
+    s = 2 * R + h
+    G_gg = res.conductance.G[res.units.wall < 0].max()
+    zc = pk.positions[:, 2]
+    interior = (zc > zc.min() + 1e-9) & (zc < zc.max() - 1e-9)
+    assert np.allclose(tr["structure"].voronoi_volume[interior], s ** 3, rtol=1e-6)
+    assert np.allclose(tr["k_z"][interior, 2], G_gg / s, rtol=1e-6)
+    assert np.allclose(tr["k_zz_over_ks"][interior], G_gg / s / 1.2, rtol=1e-6)
+    assert np.allclose(tr["theta_z"][interior], 0.0, atol=1e-6)

@@ -155,3 +155,11 @@ def test_sidecar_is_json(tmp_path):
     p = nh.write_packing(nh.gallery.chain(2, 1e-3), tmp_path / "s.dump")
     d = json.loads(nio.sidecar_path(p).read_text())
     assert d["format"] == "netheat-packing" and d["periodic"] == [False, False, False]
+
+
+def test_refuses_to_replace_a_foreign_sidecar(tmp_path):
+    side = tmp_path / "x.dump.json"
+    side.write_text("{}")
+    with pytest.raises(nh.InputError, match="x.dump.json exists"):
+        nh.write_packing(nh.gallery.chain(2, 1e-3), tmp_path / "x.dump")
+    assert side.read_text() == "{}" and not (tmp_path / "x.dump").exists()

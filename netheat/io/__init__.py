@@ -9,7 +9,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from ..errors import InputError
-from ._common import atomic_write_text, read_sidecar, sidecar_path, write_sidecar
+from ._common import atomic_write_text, check_writable, read_sidecar, sidecar_path, write_sidecar
 from .lammps_data import read_data, write_data
 from .lammps_dump import dump_frames, format_dump, read_dump, write_dump
 from .mdanalysis import Float32Warning, read_mdanalysis
@@ -84,4 +84,4 @@ def write_packing(packing, path, overwrite=False, **kwargs):
 
 __all__ = ["read_packing", "write_packing", "read_dump", "write_dump", "read_data", "write_data",
            "read_mdanalysis", "dump_frames", "format_dump", "sniff_format", "sidecar_path", "read_sidecar",
-           "write_sidecar", "atomic_write_text", "Float32Warning"]
+           "write_sidecar", "atomic_write_text", "check_writable", "Float32Warning"]

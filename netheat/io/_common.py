@@ -73,6 +73,14 @@ def sidecar_dict(packing) -> dict:
     }
 
 
+def check_writable(path, overwrite: bool) -> None:
+    """Refuse, before anything is written, to replace ``path`` or its sidecar unless ``overwrite``."""
+    for p in (Path(path), sidecar_path(path)):
+        if p.exists() and not overwrite:
+            raise InputError(f"{p} exists; pass overwrite=True (CLI: --overwrite) to replace it", field="out",
+                             value=str(p))
+
+
 def write_sidecar(packing, path, overwrite=False) -> Path:
     return atomic_write_text(sidecar_path(path), json.dumps(sidecar_dict(packing), indent=2) + "\n", overwrite)
 

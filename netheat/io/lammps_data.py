@@ -13,7 +13,7 @@ import numpy as np
 
 from ..errors import InputError
 from ..packing import Box, Packing
-from ._common import atomic_write_text, read_sidecar, write_sidecar
+from ._common import atomic_write_text, check_writable, read_sidecar, write_sidecar
 
 _SECTIONS = ("Atoms", "Velocities", "Masses", "Ellipsoids", "Lines", "Triangles", "Bodies", "Bonds", "Angles",
              "Dihedrals", "Impropers", "Pair Coeffs", "PairIJ Coeffs")
@@ -131,6 +131,7 @@ def write_data(packing, path, density=None, overwrite: bool = False):
     if density is None or np.ndim(density) != 0 or not float(density) > 0:
         raise InputError(f"write_data needs one positive grain density [kg/m^3], got {density!r}",
                          field="density", value=density)
+    check_writable(path, overwrite)
     b = packing.box
     buf = io.StringIO()
     buf.write("LAMMPS data file written by netheat (atom_style sphere)\n\n")

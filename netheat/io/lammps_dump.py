@@ -13,7 +13,7 @@ import numpy as np
 
 from ..errors import InputError
 from ..packing import Box, Packing
-from ._common import atomic_write_text, read_sidecar, write_sidecar
+from ._common import atomic_write_text, check_writable, read_sidecar, write_sidecar
 
 
 def _frame_offsets(text: str) -> list[int]:
@@ -210,6 +210,7 @@ def write_dump(packing, path, overwrite: bool = False, timestep: int | None = No
     'a.dump'
     """
     step = packing.metadata.get("timestep", 0) if timestep is None else timestep
+    check_writable(path, overwrite)
     text = format_dump(packing, step, extra)
     p = atomic_write_text(path, text, overwrite)
     write_sidecar(packing, p, overwrite=True)
