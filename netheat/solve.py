@@ -42,6 +42,12 @@ class SolveStats:
     hierarchy: str = field(default="", repr=False)
 
 
+def _splu(A):
+    """SuperLU of an SPD matrix: minimum-degree ordering on A + A^T and symmetric mode (diagonal pivots),
+    which on packings was 10x faster than SuperLU's defaults and made half the fill."""
+    return spla.splu(sp.csc_matrix(A), permc_spec="MMD_AT_PLUS_A", options={"SymmetricMode": True})
+
+
 def relative_residual(A, x, b) -> float:
     """||b - A x|| / ||b|| (0 for b = 0 and x = 0)."""
     nb = np.linalg.norm(b)
@@ -97,7 +103,7 @@ def solve_linear(A, b, solver: str = "rs", tol: float = 1e-10, maxiter: int | No
     hierarchy = ""
     setup = 0.0
     if solver == "direct":
-        x = spla.spsolve(A.tocsc(), b, permc_spec="MMD_AT_PLUS_A")
+        x = _splu(A).solve(b)
         its = 1
         slack = 1e3  # rounding of an ill-conditioned direct solve; checked against tol below
     elif solver in ("rs", "sa"):
@@ -146,6 +152,7 @@ class TransientStats:
     energy_imbalance: float
     dt_max: float = float("nan")
     history: list = field(default_factory=list, repr=False)
+    snapshots: dict = field(default_factory=dict, repr=False)
 
 
 def heat_capacity(packing, solid, active=None) -> np.ndarray:
@@ -177,9 +184,24 @@ def explicit_step_limit(A, C) -> float:
     return 2.0 / (lam * (1.0 + 1e-2 if n > 200 else 1.0))
 
 
+def _lambda_min(A, C) -> float:
+    """Smallest eigenvalue of C^-1 A (the slowest thermal relaxation rate) [1/s], by LOBPCG with an AMG
+    preconditioner (dense for small systems)."""
+    s = 1.0 / np.sqrt(np.asarray(C, dtype=np.float64))
+    B = (sp.diags(s) @ A @ sp.diags(s)).tocsr()
+    n = B.shape[0]
+    if n <= 400:
+        return float(np.linalg.eigvalsh(B.toarray()).min())
+    import pyamg
+    ml = pyamg.smoothed_aggregation_solver(B)
+    X = np.random.default_rng(0).random((n, 1))
+    vals, _ = spla.lobpcg(B, X, M=ml.aspreconditioner(), largest=False, tol=1e-6, maxiter=200)
+    return float(vals[0])
+
+
 def transient(network, C, method: str = "implicit", balance_tol: float = 1e-6, dt: float | None = None,
               max_steps: int = 10_000_000, T0=None, force: bool = False, check_every: int = 10,
-              max_seconds: float | None = None):
+              max_seconds: float | None = None, inner: str = "lu", record=()):
     """Integrate m c_p dT/dt = b - A T (M24) from T0 (default: the cold-wall temperature) until the energy
     balance |Q_in - Q_out| / Q_in falls below ``balance_tol``, as the paper's LIGGGHTS code did.
 
@@ -192,8 +214,14 @@ def transient(network, C, method: str = "implicit", balance_tol: float = 1e-6, d
     method : {'explicit', 'implicit'}
         'explicit': forward Euler at ``dt`` (default 0.9 x the stability limit 2/lambda_max(C^-1 A)); a larger
         step is refused unless ``force=True``, and a forced run that diverges raises SolverError.
-        'implicit': backward Euler with a sparse LU factorisation (unconditionally stable; default
-        dt = 0.05 / lambda_min(C^-1 A), a twentieth of the slowest relaxation time).
+        'implicit': backward Euler (unconditionally stable; default dt = 0.05 / lambda_min(C^-1 A), a
+        twentieth of the slowest relaxation time), each step solved by a sparse LU factorisation made once
+        (``inner='lu'``) or by Ruge-Stuben AMG-CG at relative residual 1e-12 (``inner='amg'``, for systems
+        too large to factorise).
+
+    record : iterable of float
+        Balance tolerances (above ``balance_tol``) at which to keep a snapshot: ``stats.snapshots[tol]`` =
+        (T, seconds, steps) when the imbalance first fell below ``tol`` (one run serves several stopping rules).
 
     Returns
     -------
@@ -220,18 +248,26 @@ def transient(network, C, method: str = "implicit", balance_tol: float = 1e-6, d
     elif method == "implicit":
         dt_max = float("inf")
         if dt is None:
-            s = 1.0 / np.sqrt(C)
-            B = (sp.diags(s) @ A @ sp.diags(s)).tocsc()
-            lam_min = float(spla.eigsh(B, k=1, sigma=0, which="LM", return_eigenvectors=False)[0]) if n > 200 \
-                else float(np.linalg.eigvalsh(B.toarray()).min())
-            dt = 0.05 / lam_min
-        lu = spla.splu((sp.diags(C / dt) + A).tocsc(), permc_spec="MMD_AT_PLUS_A")
+            dt = 0.05 / _lambda_min(A, C)
+        M = (sp.diags(C / dt) + A).tocsr()
+        if inner == "lu":
+            lu = _splu(M)
 
-        def step(T):
-            return lu.solve(C / dt * T + b)
+            def step(T):
+                return lu.solve(C / dt * T + b)
+        elif inner == "amg":
+            import pyamg
+            ml = pyamg.ruge_stuben_solver(M)
+
+            def step(T):
+                return ml.solve(C / dt * T + b, x0=T, tol=1e-12, accel="cg", maxiter=200)
+        else:
+            raise InputError(f"inner must be 'lu' or 'amg', got {inner!r}", field="inner", value=inner)
     else:
         raise InputError(f"method must be 'explicit' or 'implicit', got {method!r}", field="method", value=method)
     history = []
+    snaps = {}
+    pending = sorted((float(r) for r in record), reverse=True)
     imb = float("inf")
     amp = max(abs(network.T_hot), abs(network.T_cold), 1.0) * 10.0
     k = 0
@@ -244,8 +280,11 @@ def transient(network, C, method: str = "implicit", balance_tol: float = 1e-6, d
             q_in, q_out = network.wall_heat(T)
             imb = abs(q_in - q_out) / abs(q_in) if q_in else float("inf")
             history.append((k * dt, imb))
+            while pending and imb < pending[0]:
+                snaps[pending.pop(0)] = (T.copy(), time.perf_counter() - t0, k)
             if imb < balance_tol:
                 break
             if max_seconds is not None and time.perf_counter() - t0 > max_seconds:
                 break
-    return T, TransientStats(method, k, float(dt), k * float(dt), time.perf_counter() - t0, imb, dt_max, history)
+    return T, TransientStats(method, k, float(dt), k * float(dt), time.perf_counter() - t0, imb, dt_max, history,
+                             snaps)
