@@ -151,7 +151,7 @@ def hcp(cells, radius: float = 1e-3, periodic=(True, True, True), **kw) -> Packi
 
 def random_dense(n: int, radius: float = 1e-3, phi: float = 0.6, seed: int = 0, periodic=(True, True, False),
                  polydispersity: float = 0.0, aspect=(1.0, 1.0, 1.0), inflate: float = 2e-3,
-                 iterations: int = 4000, **kw) -> Packing:
+                 iterations: int = 20000, **kw) -> Packing:
     """A random dense packing made by relaxing overlapping random spheres (no LAMMPS needed).
 
     ``n`` spheres are placed at random in a box sized for packing fraction ``phi`` (the box is periodic along

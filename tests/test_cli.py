@@ -68,3 +68,25 @@ def test_console_script_has_no_traceback(tmp_path):
                    "ITEM: ATOMS id type x y z radius\n1 1 0.5 0.5 0.5 0.1\n")
     p = subprocess.run([sys.executable, "-m", "netheat.cli", "keff", str(bad)], capture_output=True, text=True)
     assert p.returncode == 2 and "truncated" in p.stderr and "Traceback" not in p.stderr
+
+
+def test_keff_periodic_tensor_json(tmp_path, capsys):
+    pk = nh.gallery.simple_cubic((3, 3, 3), 1.15e-3, gap=1e-6, periodic=(True, True, True))
+    p = nh.write_packing(pk, tmp_path / "cell.dump")
+    rc, out, err = run(["keff", str(p), "--walls", "none", "--json"], capsys)
+    assert rc == 0, err
+    d = json.loads(out)
+    K = np.array(d["keff_tensor"])
+    assert K.shape == (3, 3) and np.allclose(K, K[2, 2] * np.eye(3), atol=1e-9 * K[2, 2])
+    assert d["keff_inflow"] == pytest.approx(K[2, 2]) and d["n_wall_units"] == 0
+
+
+def test_keff_auto_and_audit(tmp_path, capsys):
+    pk = nh.gallery.simple_cubic((3, 3, 4), 1.15e-3, gap=-1e-7)
+    p = nh.write_packing(pk, tmp_path / "sc.dump")
+    rc, out, err = run(["keff", str(p), "--model", "auto", "--pressure", "0", "--json"], capsys)
+    assert rc == 0, err
+    d = json.loads(out)
+    assert d["auto"]["chosen"] == "contact-only" and d["auto"]["error"] == pytest.approx(0.0, abs=1e-12)
+    rc, out, err = run(["keff", str(p), "--audit"], capsys)
+    assert rc == 0 and "no-cylinders" in out and "heat shares" in out
