@@ -77,6 +77,21 @@ class Audit:
         return "\n".join(lines)
 
 
+def _solve_reduced(packing, model: ContactModel, opts: dict, kw: dict):
+    """The scene solved with ``model.replace(**opts)``; None where that model leaves no conducting path
+    (keff = 0, e.g. point contacts with the gas switched off)."""
+    from .analysis import effective_conductivity
+    from .errors import SolverError
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", AlphaRangeWarning)
+        try:
+            return effective_conductivity(packing, model.solid, model.gas, model=model.replace(**opts), **kw)
+        except SolverError as exc:
+            if "no conducting path" in str(exc):
+                return None
+            raise
+
+
 def _keff(result):
     return result.keff_inflow if hasattr(result, "heat_inflow") and not hasattr(result, "keff_tensor") \
         else result.keff
@@ -94,18 +109,8 @@ def audit(packing, model: ContactModel, full=None, **kw) -> Audit:
         full = effective_conductivity(packing, model.solid, model.gas, model=model, **kw)
     reduced = {}
     for name, opts in REDUCED_MODELS:
-        cm = model.replace(**opts)
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", AlphaRangeWarning)
-            try:
-                r = effective_conductivity(packing, model.solid, model.gas, model=cm, **kw)
-                reduced[name] = _keff(r)
-            except Exception as exc:  # e.g. no conducting path without gas: keff = 0 for that model
-                from .errors import SolverError
-                if isinstance(exc, SolverError) and "no conducting path" in str(exc):
-                    reduced[name] = 0.0
-                else:
-                    raise
+        r = _solve_reduced(packing, model, opts, kw)
+        reduced[name] = 0.0 if r is None else _keff(r)
     shares = pathway_shares(full) if hasattr(full, "unit_heat") else {}
     return Audit(_keff(full), reduced, shares, time.perf_counter() - t0)
 
@@ -135,17 +140,10 @@ def auto_model(packing, model: ContactModel, tolerance: float = 0.01, **kw):
     candidates = {}
     chosen, chosen_res = "full", full
     for name, opts in REDUCED_MODELS:
-        cm = model.replace(**opts)
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", AlphaRangeWarning)
-            try:
-                r = effective_conductivity(packing, model.solid, model.gas, model=cm, **kw)
-            except Exception as exc:
-                from .errors import SolverError
-                if isinstance(exc, SolverError) and "no conducting path" in str(exc):
-                    candidates[name] = {"keff": 0.0, "error": 1.0}
-                    continue
-                raise
+        r = _solve_reduced(packing, model, opts, kw)
+        if r is None:
+            candidates[name] = {"keff": 0.0, "error": 1.0}
+            continue
         err = abs(_keff(r) - k_full) / k_full if k_full else 0.0
         candidates[name] = {"keff": _keff(r), "error": err}
         if err <= tolerance:
