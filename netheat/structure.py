@@ -68,6 +68,29 @@ VOLUME_RTOL = 1e-4
 CYLINDER_RTOL = 5e-3
 
 
+def import_freud():
+    """Import freud so that its voro++ cannot be interposed by another copy in the process.
+
+    LAMMPS's library (VORONOI package) exports its own voro++ and is opened with RTLD_GLOBAL by the lammps
+    module; a freud loaded after it would bind its voro++ calls to LAMMPS's copy and crash in Voronoi. Loading
+    freud's extensions with RTLD_DEEPBIND makes them prefer their own symbols, whatever was loaded first.
+    netheat.lammps also imports freud before it creates a LAMMPS instance.
+    """
+    import os
+    import sys
+    if "freud" in sys.modules:
+        return sys.modules["freud"]
+    old = sys.getdlopenflags()
+    try:
+        sys.setdlopenflags(old | getattr(os, "RTLD_DEEPBIND", 0))
+        import freud
+        import freud.locality  # noqa: F401
+        import freud.order  # noqa: F401
+    finally:
+        sys.setdlopenflags(old)
+    return freud
+
+
 class VoronoiVolumeWarning(UserWarning):
     """The Voronoi cell volumes do not add up to the container volume."""
 
@@ -307,7 +330,7 @@ class _Frame:
         return u.astype(np.float32)
 
     def box(self):
-        import freud
+        freud = import_freud()
         return freud.box.Box(*[float(v) for v in self.lengths])
 
 
@@ -470,7 +493,7 @@ def q6_numpy(vectors, chunk: int = 1 << 15) -> np.ndarray:
 
 def _q6_freud(packing: Packing, bounds: Bounds, nb, dist, vec) -> np.ndarray:
     """q_6m by :class:`freud.order.Steinhardt` on the given neighbour list, reordered to m = -6..6."""
-    import freud
+    freud = import_freud()
 
     n = packing.n_grains
     # freud recomputes bond vectors from the points with its box: the padding must exceed every bond.
@@ -601,7 +624,7 @@ def voronoi_cells(packing: Packing, bounds: Bounds | None = None, mirror_depth: 
     >>> round(float(vol.sum() / pk.box.volume), 6), int(on_b.sum())
     (1.0, 26)
     """
-    import freud
+    freud = import_freud()
 
     if bounds is None:
         bounds = container_bounds(packing)

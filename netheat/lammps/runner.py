@@ -171,6 +171,9 @@ class Lammps:
 
     def __init__(self, log, variables=None, append=False):
         load_libmpi()
+        # freud must bind its own voro++ before liblammps (which exports another copy) goes RTLD_GLOBAL.
+        from ..structure import import_freud
+        import_freud()
         from lammps import lammps  # imported late: it needs libmpi already loaded
 
         self.log_path = Path(log)

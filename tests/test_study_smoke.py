@@ -1,0 +1,49 @@
+"""Smoke test of the paper's study driver (validation/vibration_order/study.py) at a tiny scale."""
+
+import csv
+import importlib.util
+import json
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def load_study():
+    spec = importlib.util.spec_from_file_location("study", ROOT / "validation" / "vibration_order" / "study.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def test_reduced_study_runs_end_to_end_and_resumes(tmp_path):
+    study = load_study()
+    args = ["--scale", "0.02", "--geometries", "D40", "--workdir", str(tmp_path / "runs"), "--out",
+            str(tmp_path / "out"), "--tag", "smoke"]
+    summary = study.main(args)
+    out = tmp_path / "out"
+    for name in ("samples", "correlations", "filler"):
+        assert (out / f"{name}_smoke.csv").is_file()
+    for fig in ("fig6", "fig7", "fig8", "fig9_lambda1000", "fig9_lambda10", "fig10_11", "fig12"):
+        assert (out / f"{fig}_smoke.png").stat().st_size > 1000
+    rows = list(csv.DictReader(open(out / "samples_smoke.csv")))
+    assert [int(r["period"]) for r in rows] == [0, 1, 3, 6, 12, 20]  # poured + five snapshots of 20 periods
+    for r in rows:
+        assert 0 <= float(r["S6_mean"]) <= 12 and 0.4 < float(r["phi_V_mean"]) < 0.75
+        ks = [float(r[f"keff_{p:g}Pa"]) for p in study.HE_PRESSURES]
+        assert all(b > a for a, b in zip(ks, ks[1:]))  # keff rises with gas pressure (Smoluchowski)
+    fill = [r for r in csv.DictReader(open(out / "filler_smoke.csv")) if r["keff"]]
+    for lab in ("least vibrated", "most vibrated"):
+        for lam in ("1000.0", "10.0"):
+            sel = sorted((r for r in fill if r["sample"] == lab and r["lambda"] == lam),
+                         key=lambda r: float(r["radius_scale"]))
+            k = [float(r["keff"]) for r in sel]
+            assert len(k) >= 5 and all(b > a for a, b in zip(k, k[1:]))  # denser filler conducts better
+    assert json.loads((out / "summary_smoke.json").read_text())["claims"]["rise_first_to_last"]
+    # A second run reuses every stage (no LAMMPS) and refuses to overwrite the outputs unless asked.
+    with pytest.raises(SystemExit, match="exists"):
+        study.main(args)
+    again = study.main(args + ["--overwrite"])
+    assert not [k for k in again["timings_s"] if k.endswith(("_pour", "_vibrate")) or "_compress_" in k]
+    assert summary["scale"] == 0.02

@@ -1,0 +1,132 @@
+"""2 mm glass and 304-steel beads in air under mechanical load (paper Sec. 3, Fig. 5 left).
+
+The paper's HotDisk numbers exist only in its Fig. 5 (validation-data.md 3.1: not retrievable, label N), so this
+compares with what exists: the plausibility bands and correlations of validation-data.md 3.3-3.4 (label M) and
+the paper's qualitative finding (steel keff rises with load, glass is insensitive).
+
+Scene: 2 mm beads poured by LAMMPS (netheat.lammps.pour) into a cylinder of 20 mm diameter (1500 grains, a bed
+about 30 mm high), then pressed by a flat lid (netheat.lammps.compress) through the loads 0.01-2 MPa in
+sequence, for each material with its own (softened) modulus; the thermal side uses the real moduli for the
+contact radius (a_real = a_sim (E*_sim/E*_real)^(1/3)). Air at 1 atm and 25 C. keff by inflow [2-16] (between
+the bottom plate and the lid, wall resistances included, as an experiment sees them) and by gradient [2-17].
+
+Usage::
+
+    python validation/glass_steel_load.py [--grains 1500] [--overwrite]
+
+Writes validation/glass_steel_load.csv and .png.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import io
+import json
+import sys
+import time
+import warnings
+from pathlib import Path
+
+import numpy as np
+
+HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE.parent))
+
+import netheat as nh  # noqa: E402
+from netheat.io import atomic_write_text  # noqa: E402
+
+LOADS = [0.01e6, 0.03e6, 0.1e6, 0.3e6, 1.0e6, 2.0e6]
+GAS = nh.Gas.air(101325.0, 298.15)
+# validation-data.md 3.3 (M): unloaded plausibility bands, and 3.4 (M): contact-only mean-field route (ii)
+BANDS = {"glass": (0.17, 0.21), "steel304": (0.30, 0.50)}
+ROUTE_II = {"glass": {0.01e6: 0.010, 0.1e6: 0.022, 0.5e6: 0.038, 1e6: 0.048, 2e6: 0.061},
+            "steel304": {0.01e6: 0.094, 0.1e6: 0.202, 0.5e6: 0.346, 1e6: 0.436, 2e6: 0.549}}
+ZBS_FLAT = {"glass": 0.196, "steel304": 0.479}  # ZBS (phi_flat = 0.0077) at phi_s = 0.62
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--grains", type=int, default=1500)
+    ap.add_argument("--cylinder", type=float, default=10e-3, help="cylinder radius [m]")
+    ap.add_argument("--overwrite", action="store_true")
+    a = ap.parse_args(argv)
+    from netheat.lammps import compress, pour
+    warnings.simplefilter("ignore")
+    cache = HERE / ".cache"
+    cache.mkdir(exist_ok=True)
+    t0 = time.perf_counter()
+    poured = cache / f"glass_steel_poured_{a.grains}.dump"
+    if not poured.exists():
+        r = pour(a.grains, 2e-3, cylinder=a.cylinder, solid=nh.materials.GLASS, seed=1, out=poured, progress=False)
+        print(f"poured {a.grains} grains in {r.seconds:.0f} s", flush=True)
+    rows = []
+    for solid in (nh.materials.GLASS, nh.materials.STEEL304):
+        prev = nh.read_packing(poured)
+        for load in LOADS:
+            path = cache / f"glass_steel_{solid.name}_{a.grains}_{load:.0e}.dump"
+            if path.exists():
+                pk = nh.read_packing(path)
+                meas = json.loads((cache / (path.name + ".measured.json")).read_text())
+            else:
+                t = time.perf_counter()
+                res = compress(prev, pressure=load, solid=solid, out=path, progress=False)
+                pk = res.packing
+                meas = {"stress": res.measured.get("stress"), "stress_error": res.measured.get("stress_error"),
+                        "settled": res.settled, "seconds": time.perf_counter() - t}
+                (cache / (path.name + ".measured.json")).write_text(json.dumps(meas))
+            prev = pk
+            k = nh.effective_conductivity(pk, solid, GAS)
+            st = nh.structure(pk)
+            sh = k.pathways
+            rows.append({"solid": solid.name, "load_MPa": load / 1e6, "stress_measured_MPa": (meas["stress"] or 0) / 1e6,
+                         "stress_error": meas["stress_error"], "settled": meas["settled"], "grains": pk.n_grains,
+                         "phi_V_mean": st.phi_V_mean, "contacts_per_grain": 2 * k.n_contacts / pk.n_grains,
+                         "r_cont_mean_um": float(np.mean(k.units.r_cont[k.units.contacting]) * 1e6
+                                                 * k.conductance.model.contact_radius_scale),
+                         "keff_inflow": k.keff_inflow, "keff_gradient": k.keff_gradient,
+                         "solid_contact_share": sh["solid_contact"],
+                         "band_lo": BANDS[solid.name][0], "band_hi": BANDS[solid.name][1],
+                         "route_ii_contact_only": ROUTE_II[solid.name].get(load), "ZBS_flat": ZBS_FLAT[solid.name]})
+            print({k_: (f"{v:.4g}" if isinstance(v, float) else v) for k_, v in rows[-1].items()}, flush=True)
+    slopes = {}
+    for name in ("glass", "steel304"):
+        sel = [r for r in rows if r["solid"] == name]
+        x = np.log10([r["load_MPa"] for r in sel])
+        for key in ("keff_inflow", "keff_gradient"):
+            slopes[f"{name}_{key}"] = float(np.polyfit(x, [r[key] for r in sel], 1)[0])
+    buf = io.StringIO()
+    w = csv.DictWriter(buf, fieldnames=list(rows[0]))
+    w.writeheader()
+    w.writerows(rows)
+    atomic_write_text(HERE / "glass_steel_load.csv", buf.getvalue(), overwrite=a.overwrite)
+    summary = {"slopes_per_decade_W_mK": slopes, "seconds": time.perf_counter() - t0, "grains": a.grains,
+               "cylinder_diameter_mm": 2 * a.cylinder * 1e3,
+               "command": f"python validation/glass_steel_load.py --grains {a.grains}"}
+    atomic_write_text(HERE / "glass_steel_load.json", json.dumps(summary, indent=1) + "\n", overwrite=a.overwrite)
+    print(json.dumps(summary, indent=1))
+    from matplotlib.figure import Figure
+    png = HERE / "glass_steel_load.png"
+    if png.exists() and not a.overwrite:
+        raise SystemExit(f"{png} exists; pass --overwrite")
+    fig = Figure(figsize=(6.4, 4.4), constrained_layout=True)
+    ax = fig.subplots()
+    for name, c in (("glass", "tab:green"), ("steel304", "tab:gray")):
+        sel = [r for r in rows if r["solid"] == name]
+        L = [r["load_MPa"] for r in sel]
+        ax.semilogx(L, [r["keff_inflow"] for r in sel], "o-", color=c, label=f"netheat {name}, inflow [2-16]")
+        ax.semilogx(L, [r["keff_gradient"] for r in sel], "s--", color=c, mfc="none",
+                    label=f"netheat {name}, gradient [2-17]")
+        ax.axhspan(*BANDS[name], color=c, alpha=0.15, label=f"{name} unloaded band (M)")
+        ri = sorted(ROUTE_II[name].items())
+        ax.semilogx([p / 1e6 for p, _ in ri], [v for _, v in ri], ":", color=c, label=f"{name} contact-only route (M)")
+    ax.set_xlabel("load [MPa]")
+    ax.set_ylabel("k_eff [W/m/K]")
+    ax.set_title(f"2 mm beads in air, cylinder D = {2 * a.cylinder * 1e3:.0f} mm")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=6)
+    fig.savefig(png, dpi=120)
+
+
+if __name__ == "__main__":
+    main()

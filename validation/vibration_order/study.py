@@ -1,0 +1,387 @@
+"""The paper's study: vibration-induced order raises keff (Sections 4.1-4.3, Table 2, Figs 6-12).
+
+For each geometry (Table 2: D30/H75, D40/H60, D50/H25 mm; 5000 SiO2 grains of 2.3 mm):
+
+1. pour the grains into the cylinder (netheat.lammps.pour, softened modulus, checkpointed);
+2. vibrate the bottom at 50 Hz, amplitude 0.46 mm, for 1000 periods, with snapshots after 5 %, 15 %, 30 %,
+   60 % and 100 % of the periods (netheat.lammps.vibrate, checkpointed, resumable);
+3. press the poured bed and every snapshot to 1 MPa (netheat.lammps.compress, at the modulus netheat.lammps
+   defaults to for compression; the thermal side uses the real Hertz contact radius);
+4. per sample: structure (S6, phi_V over non-surface grains), keff by gradient [2-17] in helium at 10 ... 1e5 Pa
+   (glass, 293.15 K), and the grain-scale k_zz/k_s, theta_z, Q_flow at lambda ~ 1000 and ~ 10;
+5. Fig 12: the least and the most vibrated packings with radii scaled to vary the packing fraction,
+   Smoluchowski off, at lambda = 1000 and 10.
+
+Every stage's output is kept in ``--workdir`` and reused, and the LAMMPS stages resume from their checkpoints,
+so an interrupted study continues where it stopped. ``--scale s`` runs a reduced study (s x 5000 grains,
+s x 1000 periods, cylinders scaled by s^(1/3)); the CI smoke test uses it.
+
+Usage::
+
+    python validation/vibration_order/study.py --geometries D40            # full scale, one geometry
+    python validation/vibration_order/study.py --scale 0.1 --tag scale0.1  # all three, reduced
+
+Outputs (in ``--out``, default this folder, file names carry ``--tag``): samples CSV, correlations CSV,
+filler CSV, fig6 ... fig12 PNGs, and ``summary_TAG.json`` with the claims evaluated and the wall time of
+every stage.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import io
+import json
+import sys
+import time
+import warnings
+from pathlib import Path
+
+import numpy as np
+
+HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE.parents[1]))
+
+import netheat as nh  # noqa: E402
+from netheat.io import atomic_write_text  # noqa: E402
+
+GEOMETRIES = {"D30": (30e-3, 75e-3), "D40": (40e-3, 60e-3), "D50": (50e-3, 25e-3)}  # Table 2: D, H [m]
+N_GRAINS, DIAMETER, PERIODS = 5000, 2.3e-3, 1000
+FREQ, AMPL, PRESS = 50.0, 0.46e-3, 1e6
+SNAP_FRACTIONS = (0.05, 0.15, 0.3, 0.6, 1.0)
+HE_PRESSURES = (10.0, 1e2, 1e3, 1e4, 1e5)
+SOLID = nh.materials.GLASS
+T_GAS = 293.15
+LAMBDA_TARGETS = (1000.0, 10.0)
+
+
+def log(msg):
+    print(time.strftime("%H:%M:%S"), msg, flush=True)
+
+
+# ------------------------------------------------------------------------------------------ packings
+def snapshot_periods(periods: int) -> list[int]:
+    ks = sorted({max(1, int(round(f * periods))) for f in SNAP_FRACTIONS})
+    return ks
+
+
+def make_samples(geom: str, scale: float, work: Path, timings: dict, seed: int) -> list[tuple[int, Path]]:
+    """Pour, vibrate with snapshots, compress each: returns [(period, compressed packing path)]."""
+    from netheat.lammps import compress, pour, vibrate
+    D, _H = GEOMETRIES[geom]
+    n = max(50, int(round(N_GRAINS * scale)))
+    periods = max(4, int(round(PERIODS * scale)))
+    R = D / 2 * scale ** (1 / 3)
+    poured = work / f"{geom}_poured.dump"
+    vib = work / f"{geom}_vibrated.dump"
+    ks = snapshot_periods(periods)
+    if not poured.exists():
+        t = time.perf_counter()
+        log(f"{geom}: pour {n} grains into R = {R * 1e3:.1f} mm")
+        pour(n, DIAMETER, cylinder=R, solid=SOLID, seed=seed, out=poured, resume=Path(str(poured) + ".ckpt").exists(),
+             progress=False)
+        timings[f"{geom}_pour"] = time.perf_counter() - t
+    from netheat.lammps.protocols import _snapshot_path
+    snaps = {k: _snapshot_path(vib, k, periods) for k in ks}
+    if not all(p.exists() for p in snaps.values()) or not vib.exists():
+        t = time.perf_counter()
+        log(f"{geom}: vibrate {periods} periods, snapshots {ks}")
+        vibrate(poured, frequency=FREQ, amplitude=AMPL, periods=periods, snapshots=ks, out=vib,
+                resume=Path(str(vib) + ".ckpt").exists(), progress=False)
+        timings[f"{geom}_vibrate"] = time.perf_counter() - t
+    out = []
+    for k, src in [(0, poured)] + sorted(snaps.items()):
+        dst = work / f"{geom}_c{k:04d}.dump"
+        if not dst.exists():
+            t = time.perf_counter()
+            log(f"{geom}: compress period {k} to {PRESS:g} Pa")
+            compress(src, pressure=PRESS, solid=SOLID, out=dst, resume=Path(str(dst) + ".ckpt").exists(),
+                     progress=False)
+            timings[f"{geom}_compress_{k}"] = time.perf_counter() - t
+        out.append((k, dst))
+    return out
+
+
+# ------------------------------------------------------------------------------------------ analysis
+def global_phi(pk) -> float:
+    """Solid fraction of the bed between its lower and upper walls in the cylinder."""
+    lo, hi = pk.wall(2, "lo").position, pk.wall(2, "hi").position
+    return pk.volume_solid / (pk.container.cross_section * (hi - lo))
+
+
+def pressure_for_lambda(pk, target: float) -> float:
+    """He pressure at which the median lambda of the contacting units is ``target`` (bisection in log p)."""
+    from netheat.conductance import ContactModel, conductances
+    from netheat.units import find_units
+    u = find_units(pk)
+    con = u.contacting
+
+    def med(p):
+        c = conductances(u, ContactModel(SOLID, nh.Gas.helium(p, T_GAS)))
+        return float(np.median(c.lam[con]))
+
+    lo, hi = 1e-2, 1e9
+    for _ in range(60):
+        mid = np.sqrt(lo * hi)
+        if med(mid) > target:
+            lo = mid
+        else:
+            hi = mid
+    return float(np.sqrt(lo * hi))
+
+
+def analyse(geom, k, path, maps_out: dict):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        pk = nh.read_packing(path)
+        st = nh.structure(pk)
+        row = {"geometry": geom, "period": k, "vibration_s": k / FREQ, "grains": pk.n_grains,
+               "S6_mean": st.S6_mean, "phi_V_mean": st.phi_V_mean, "phi_global": global_phi(pk),
+               "n_surface": st.n_surface, "negative_bond_fraction": st.negative_bond_fraction,
+               "E_sim": pk.metadata.get("E_sim"), "contact_radius_scale": pk.metadata.get("contact_radius_scale")}
+        for p in HE_PRESSURES:
+            res = nh.effective_conductivity(pk, SOLID, nh.Gas.helium(p, T_GAS))
+            c = res.conductance
+            row[f"keff_{p:g}Pa"] = res.keff_gradient
+            row[f"keff_inflow_{p:g}Pa"] = res.keff_inflow
+            row[f"lambda_{p:g}Pa"] = float(np.median(c.lam[res.units.contacting]))
+        corr = []
+        for lam_t in LAMBDA_TARGETS:
+            p = pressure_for_lambda(pk, lam_t)
+            res = nh.effective_conductivity(pk, SOLID, nh.Gas.helium(p, T_GAS))
+            tr = res.grain_transport(st)
+            inner = ~st.surface
+            mS6 = nh.plot.packing_map(pk, st.S6, mask=inner)
+            mkzz = nh.plot.packing_map(pk, tr["k_zz_over_ks"], mask=inner)
+            mth = nh.plot.packing_map(pk, np.degrees(tr["theta_z"]), mask=inner)
+            mphi = nh.plot.packing_map(pk, st.phi_V, mask=inner)
+            mq = nh.plot.packing_map(pk, tr["Q_flow"], mask=inner)
+            pairs = {"S6_kzz": nh.plot.map_pairs(mS6, mkzz), "S6_theta": nh.plot.map_pairs(mS6, mth),
+                     "phiV_kzz": nh.plot.map_pairs(mphi, mkzz)}
+            grains = {"S6_kzz": (st.S6[inner], tr["k_zz_over_ks"][inner]),
+                      "S6_theta": (st.S6[inner], tr["theta_z"][inner]),
+                      "phiV_kzz": (st.phi_V[inner], tr["k_zz_over_ks"][inner])}
+            entry = {"geometry": geom, "period": k, "lambda_target": lam_t, "pressure_Pa": p,
+                     "keff": res.keff_gradient}
+            for name, (x, y) in pairs.items():
+                entry[f"r_map_{name}"] = nh.plot.pearson(x, y)
+                entry[f"r_grain_{name}"] = nh.plot.pearson(*grains[name])
+            corr.append(entry)
+            maps_out[(geom, k, lam_t)] = {"S6": mS6, "kzz": mkzz, "theta": mth, "Q": mq, "pairs": pairs}
+        maps_out[(geom, k, "S6")] = mS6
+    return row, corr, pk
+
+
+def filler(pk, label, scales=(0.96, 0.97, 0.98, 0.99, 1.0, 1.005, 1.01)):
+    """Fig 12: radii scaled by s (positions kept), Smoluchowski off, lambda = k_s/k_g fixed."""
+    rows = []
+    for lam in LAMBDA_TARGETS:
+        gas = nh.Gas("filler", 101325.0, T_GAS, SOLID.k / lam, 2.15e-10, 4e-3)
+        for s in scales:
+            try:
+                q = pk.replace(radii=pk.radii * s, max_overlap=0.3)
+            except nh.InputError as exc:
+                rows.append({"sample": label, "lambda": lam, "radius_scale": s, "phi": None, "keff": None,
+                             "note": str(exc)[:120]})
+                continue
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                res = nh.effective_conductivity(q, SOLID, gas, smoluchowski=False, walls="tangent")
+            L = res.length
+            rows.append({"sample": label, "lambda": lam, "radius_scale": s,
+                         "phi": q.volume_solid / (q.container.cross_section * L), "keff": res.keff_gradient,
+                         "keff_over_kg": res.keff_gradient / gas.k, "note": ""})
+    return rows
+
+
+# ------------------------------------------------------------------------------------------ figures
+def figures(samples, corr, fill, maps, out: Path, tag: str, overwrite: bool):
+    from matplotlib.figure import Figure
+    geoms = sorted({r["geometry"] for r in samples})
+    colors = dict(zip(GEOMETRIES, ("tab:blue", "tab:orange", "tab:green")))
+
+    def save(fig, name):
+        p = out / f"{name}_{tag}.png"
+        if p.exists() and not overwrite:
+            raise SystemExit(f"{p} exists; pass --overwrite")
+        fig.savefig(p, dpi=110)
+
+    fig = Figure(figsize=(12, 3.6), constrained_layout=True)
+    a1, a2, a3 = fig.subplots(1, 3)
+    for g in geoms:
+        sel = sorted((r for r in samples if r["geometry"] == g), key=lambda r: r["period"])
+        t = [r["vibration_s"] for r in sel]
+        a1.plot(t, [r["S6_mean"] for r in sel], "o-", color=colors[g], label=g)
+        a2.plot(t, [r["phi_V_mean"] for r in sel], "o-", color=colors[g], label=g)
+        a3.plot([r["phi_V_mean"] for r in sel], [r["S6_mean"] for r in sel], "o-", color=colors[g], label=g)
+    a1.set(xlabel="vibration time [s]", ylabel="mean S6 (non-surface) [-]", title="Fig 6a")
+    a2.set(xlabel="vibration time [s]", ylabel="mean phi_V (non-surface) [-]", title="Fig 6b")
+    a3.set(xlabel="mean phi_V [-]", ylabel="mean S6 [-]", title="Fig 6c")
+    for a in (a1, a2, a3):
+        a.grid(alpha=0.3)
+        a.legend(fontsize=7)
+    save(fig, "fig6")
+
+    g7 = "D40" if "D40" in geoms else geoms[0]
+    ks = sorted(k for (g, k, x) in maps if g == g7 and x == "S6")
+    fig = nh.plot.maps_figure([maps[(g7, k, "S6")] for k in ks], label="S6", unit="-",
+                              titles=[f"{g7}, {k} periods" for k in ks])
+    save(fig, "fig7")
+
+    fig = Figure(figsize=(10, 4), constrained_layout=True)
+    b1, b2 = fig.subplots(1, 2)
+    for p, m in zip(HE_PRESSURES, "osv^D"):
+        for g in geoms:
+            sel = [r for r in samples if r["geometry"] == g]
+            lam = np.median([r[f"lambda_{p:g}Pa"] for r in sel])
+            kw = dict(color=colors[g], marker=m, ls="none", label=f"{g}, {p:g} Pa (lambda ~ {lam:.0f})")
+            b1.semilogy([r["phi_global"] for r in sel], [r[f"keff_{p:g}Pa"] for r in sel], **kw)
+            b2.semilogy([r["S6_mean"] for r in sel], [r[f"keff_{p:g}Pa"] for r in sel], **kw)
+    b1.set(xlabel="global packing fraction [-]", ylabel="k_eff, gradient [2-17] [W/m/K]", title="Fig 8a")
+    b2.set(xlabel="mean S6 [-]", ylabel="k_eff, gradient [2-17] [W/m/K]", title="Fig 8b")
+    b1.legend(fontsize=5, ncol=2)
+    for a in (b1, b2):
+        a.grid(alpha=0.3, which="both")
+    save(fig, "fig8")
+
+    kmax = max(k for (g, k, x) in maps if g == g7 and x == "S6")
+    for lam_t in LAMBDA_TARGETS:
+        m = maps[(g7, kmax, lam_t)]
+        fig = Figure(figsize=(10, 4.5), constrained_layout=True)
+        axs = fig.subplots(1, 3)
+        for ax, (key, lab, unit) in zip(axs, (("kzz", "k_zz / k_s", "-"), ("theta", "theta_z", "deg"),
+                                              ("Q", "Q_flow", "W"))):
+            mm = m[key]
+            im = ax.pcolormesh(mm.r_edges * 1e3, mm.z_edges * 1e3, np.ma.masked_invalid(mm.mean).T, shading="flat")
+            fig.colorbar(im, ax=ax, label=f"{lab} ({unit})")
+            ax.set(xlabel="radial distance [mm]", ylabel="height [mm]", title=f"{lab}, {g7}, lambda ~ {lam_t:g}")
+        save(fig, f"fig9_lambda{lam_t:g}")
+
+    fig = Figure(figsize=(12, 7), constrained_layout=True)
+    axs = fig.subplots(2, 3)
+    for row_i, lam_t in enumerate(LAMBDA_TARGETS):
+        for col, (name, xl, yl) in enumerate((("S6_kzz", "S6", "k_zz/k_s"), ("S6_theta", "S6", "theta_z [deg]"),
+                                             ("phiV_kzz", "phi_V", "k_zz/k_s"))):
+            ax = axs[row_i, col]
+            for g in geoms:
+                x, y = maps[(g, kmax_of(maps, g), lam_t)]["pairs"][name]
+                ax.plot(x, y, ".", ms=3, color=colors[g], label=f"{g}: r = {nh.plot.pearson(x, y):.2f}")
+            ax.set(xlabel=xl, ylabel=yl, title=f"lambda ~ {lam_t:g} (map bins, most vibrated)")
+            ax.legend(fontsize=7)
+    save(fig, "fig10_11")
+
+    fig = Figure(figsize=(10, 4), constrained_layout=True)
+    axs = fig.subplots(1, 2)
+    for ax, lam in zip(axs, LAMBDA_TARGETS):
+        for lab, m in (("least vibrated", "o-"), ("most vibrated", "s-")):
+            sel = [r for r in fill if r["lambda"] == lam and r["sample"] == lab and r["keff"] is not None]
+            ax.plot([r["phi"] for r in sel], [r["keff_over_kg"] for r in sel], m, label=lab)
+        ax.set(xlabel="packing fraction [-]", ylabel="k_eff / k_g [-]", title=f"Fig 12, lambda = {lam:g}, no Smoluchowski")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8)
+    save(fig, "fig12")
+
+
+def kmax_of(maps, g):
+    return max(k for (gg, k, x) in maps if gg == g and x == "S6")
+
+
+# ------------------------------------------------------------------------------------------ claims
+def claims(samples, corr, fill) -> dict:
+    out = {}
+    geoms = sorted({r["geometry"] for r in samples})
+    rise = {}
+    for g in geoms:
+        sel = sorted((r for r in samples if r["geometry"] == g), key=lambda r: r["period"])
+        rise[g] = {"S6": (sel[0]["S6_mean"], sel[-1]["S6_mean"]), "phi_V": (sel[0]["phi_V_mean"], sel[-1]["phi_V_mean"]),
+                   "keff_1e5": (sel[0]["keff_100000Pa"], sel[-1]["keff_100000Pa"]),
+                   "keff_10": (sel[0]["keff_10Pa"], sel[-1]["keff_10Pa"])}
+    out["rise_first_to_last"] = rise
+    out["S6_and_phiV_rise"] = all(v["S6"][1] > v["S6"][0] and v["phi_V"][1] > v["phi_V"][0] for v in rise.values())
+    out["keff_rises_with_order"] = all(v["keff_1e5"][1] > v["keff_1e5"][0] and v["keff_10"][1] > v["keff_10"][0]
+                                       for v in rise.values())
+    # Densification vs order: partial correlation of log keff with phi_global and with S6 across all samples.
+    X = np.array([[r["phi_global"], r["S6_mean"]] for r in samples])
+    dom = {}
+    for p in HE_PRESSURES:
+        y = np.log([r[f"keff_{p:g}Pa"] for r in samples])
+        if len(samples) >= 4:
+            A = np.column_stack([np.ones(len(y)), (X - X.mean(0)) / X.std(0)])
+            coef = np.linalg.lstsq(A, y, rcond=None)[0]
+            dom[f"{p:g}"] = {"beta_phi": float(coef[1]), "beta_S6": float(coef[2])}
+    out["standardised_slopes_log_keff"] = dom
+    out["correlations"] = [{k: v for k, v in c.items()} for c in corr]
+    return out
+
+
+def write_csv(rows, path, overwrite):
+    if not rows:
+        return
+    keys = list(dict.fromkeys(k for r in rows for k in r))
+    buf = io.StringIO()
+    w = csv.DictWriter(buf, fieldnames=keys)
+    w.writeheader()
+    w.writerows(rows)
+    atomic_write_text(path, buf.getvalue(), overwrite=overwrite)
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--scale", type=float, default=1.0)
+    ap.add_argument("--geometries", default="D30,D40,D50")
+    ap.add_argument("--workdir", default=str(HERE / "runs"))
+    ap.add_argument("--out", default=str(HERE))
+    ap.add_argument("--tag", default=None, help="suffix of the output files (default: full or scaleS)")
+    ap.add_argument("--seed", type=int, default=40)
+    ap.add_argument("--overwrite", action="store_true")
+    a = ap.parse_args(argv)
+    if not 0 < a.scale <= 1:
+        raise SystemExit("--scale must lie in (0, 1]")
+    geoms = [g.strip() for g in a.geometries.split(",")]
+    bad = [g for g in geoms if g not in GEOMETRIES]
+    if bad:
+        raise SystemExit(f"unknown geometries {bad}; choose from {list(GEOMETRIES)}")
+    tag = a.tag or ("full" if a.scale == 1 else f"scale{a.scale:g}")
+    work = Path(a.workdir) / tag
+    work.mkdir(parents=True, exist_ok=True)
+    out = Path(a.out)
+    out.mkdir(parents=True, exist_ok=True)
+    if not a.overwrite:  # refuse before any work, not after an hour of LAMMPS
+        taken = [p for p in out.glob(f"*_{tag}.*") if p.suffix in (".csv", ".png", ".json")]
+        if taken:
+            raise SystemExit(f"{taken[0]} exists (and {len(taken) - 1} more outputs of tag {tag!r}); "
+                             "pass --overwrite or another --tag")
+    t0 = time.perf_counter()
+    timings = {}
+    samples, corr, maps, fill = [], [], {}, []
+    for g in geoms:
+        made = make_samples(g, a.scale, work, timings, a.seed)
+        t = time.perf_counter()
+        pks = {}
+        for k, path in made:
+            row, c, pk = analyse(g, k, path, maps)
+            samples.append(row)
+            corr.extend(c)
+            pks[k] = pk
+            log(f"{g} period {k}: S6 {row['S6_mean']:.3f}, phi_V {row['phi_V_mean']:.4f}, keff(1e5 Pa) "
+                f"{row['keff_100000Pa']:.4f}, keff(10 Pa) {row['keff_10Pa']:.4f}")
+        timings[f"{g}_analysis"] = time.perf_counter() - t
+        if g == ("D40" if "D40" in geoms else geoms[0]):
+            t = time.perf_counter()
+            fill += filler(pks[min(pks)], "least vibrated") + filler(pks[max(pks)], "most vibrated")
+            timings[f"{g}_filler"] = time.perf_counter() - t
+    write_csv(samples, out / f"samples_{tag}.csv", a.overwrite)
+    write_csv(corr, out / f"correlations_{tag}.csv", a.overwrite)
+    write_csv(fill, out / f"filler_{tag}.csv", a.overwrite)
+    figures(samples, corr, fill, maps, out, tag, a.overwrite)
+    summary = {"tag": tag, "scale": a.scale, "geometries": geoms, "claims": claims(samples, corr, fill),
+               "timings_s": timings, "total_s": time.perf_counter() - t0,
+               "command": "python validation/vibration_order/study.py " + " ".join(argv or sys.argv[1:])}
+    atomic_write_text(out / f"summary_{tag}.json", json.dumps(summary, indent=1, default=float) + "\n",
+                      overwrite=a.overwrite)
+    log(f"done in {summary['total_s']:.0f} s")
+    return summary
+
+
+if __name__ == "__main__":
+    main()
