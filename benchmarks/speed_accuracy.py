@@ -133,6 +133,7 @@ def lammps_rows(pk, rows, log=print):
     L, A, dT = ref.length, ref.area, ref.delta_T
     k_ref = keff_of(net, x_ref, L, A, dT)
     x_rs, st_rs = solve_linear(net.A, net.b, "rs", tol=1e-10)
+    x_j, st_j = solve_linear(net.A, net.b, "jacobi-cg", tol=1e-10)
     t = time.perf_counter()
     x_d, _ = solve_linear(net.A, net.b, "direct")
     t_direct = time.perf_counter() - t
@@ -147,20 +148,25 @@ def lammps_rows(pk, rows, log=print):
                      "assembly_seconds": out["setup_seconds"]})
         log(f"  lammps-heat    {bal:8g} {sec:8.3f} s  steps {steps:6d}  keff err {rows[-1]['keff_rel_error']:.2e}")
     for name, x, sec, its in (("rs-cg (contact-radius)", x_rs, st_rs.seconds, st_rs.iterations),
+                              ("jacobi-cg (contact-radius)", x_j, st_j.seconds, st_j.iterations),
                               ("direct (contact-radius)", x_d, t_direct, 1)):
         k = keff_of(net, x, L, A, dT)
-        rows.append({"n_grains": pk.n_grains, "method": name, "parameter": "1e-10" if "rs" in name else "LU",
+        rows.append({"n_grains": pk.n_grains, "method": name, "parameter": "LU" if "direct" in name else "1e-10",
                      "seconds": sec, "iterations": its, "keff": k, "keff_rel_error": abs(k - k_ref) / k_ref,
                      "T_max_error": float(np.max(np.abs(x - x_ref)) / dT), "reference": "direct LU, contact-radius",
                      "assembly_seconds": 0.0})
     ratio = out["seconds"] / st_rs.seconds
     log(f"  HEADLINE N={pk.n_grains}: LAMMPS to a 1e-6 balance {out['seconds']:.2f} s ({out['steps']} steps of "
         f"{out['dt']:.3g} s, the largest stable step) / netheat RS-CG steady solve {st_rs.seconds:.4f} s = "
-        f"{ratio:.0f}x (direct: {out['seconds'] / t_direct:.0f}x)")
+        f"{ratio:.0f}x (Jacobi-CG: {out['seconds'] / st_j.seconds:.0f}x, direct: {out['seconds'] / t_direct:.0f}x)")
     return {"n_grains": pk.n_grains, "lammps_seconds": out["seconds"], "lammps_steps": out["steps"],
             "lammps_dt": out["dt"], "lammps_seconds_per_step": out["seconds_per_step"],
-            "netheat_rs_seconds": st_rs.seconds, "netheat_direct_seconds": t_direct, "ratio_rs": ratio,
-            "ratio_direct": out["seconds"] / t_direct}
+            "netheat_rs_seconds": st_rs.seconds, "netheat_jacobi_seconds": st_j.seconds,
+            "netheat_direct_seconds": t_direct, "ratio_rs": ratio, "ratio_jacobi": out["seconds"] / st_j.seconds,
+            "ratio_direct": out["seconds"] / t_direct,
+            "mechanical_dt_note": "LAMMPS ran at the largest stable thermal step; a coupled DEM run at the "
+                                  "mechanical step (0.2 Rayleigh time, 7.8e-6 s at 63 MPa) would need "
+                                  f"{out['steps'] * out['dt'] / 7.8e-6:.3g} steps for the same simulated time"}
 
 
 def chart(rows, path):
@@ -171,20 +177,23 @@ def chart(rows, path):
     fig = Figure(figsize=(5.0 * len(sizes), 4.2), constrained_layout=True)
     axes = fig.subplots(1, len(sizes), squeeze=False)[0]
     marks = {"rs-cg": "o-", "sa-cg": "s-", "jacobi-cg": "^-", "direct": "*", "explicit": "v--", "implicit": "D--",
-             "lammps-heat": "x:", "rs-cg (contact-radius)": "P", "direct (contact-radius)": "X"}
+             "lammps-heat": "x:", "rs-cg (contact-radius)": "P", "jacobi-cg (contact-radius)": "p",
+             "direct (contact-radius)": "X"}
+    colors = dict(zip(marks, ["C0", "C1", "C2", "C3", "C4", "C5", "C6", "C7", "C8", "C9"]))
     for ax, n in zip(axes, sizes):
         for m, style in marks.items():
             sel = [r for r in rows if r["n_grains"] == n and r["method"] == m]
             if not sel:
                 continue
             ax.loglog([r["seconds"] for r in sel], [max(r["keff_rel_error"], 1e-17) for r in sel], style, label=m,
-                      ms=6)
+                      ms=6, color=colors[m])
         ax.set_xlabel("wall time of the solve [s]")
         ax.set_ylabel("relative error of keff [-]")
         ax.set_title(f"{n} grains (glass, He 1e3 Pa)")
         ax.grid(True, which="both", alpha=0.3)
         ax.axhline(1e-2, color="0.6", lw=0.8)
-    axes[0].legend(fontsize=8)
+    for ax in axes:
+        ax.legend(fontsize=7)
     fig.savefig(path, dpi=110)
 
 
@@ -209,7 +218,7 @@ def main(argv=None):
         atomic_write_text(a.out + "_headline.json", json.dumps(heads, indent=1) + "\n", overwrite=a.overwrite)
         for h in heads:
             print(f"headline: N = {h['n_grains']}: LAMMPS / netheat = {h['ratio_rs']:.0f}x (RS-CG), "
-                  f"{h['ratio_direct']:.0f}x (direct)")
+                  f"{h['ratio_jacobi']:.0f}x (Jacobi-CG), {h['ratio_direct']:.0f}x (direct)")
     buf = io.StringIO()
     w = csv.DictWriter(buf, fieldnames=list(rows[0]))
     w.writeheader()

@@ -5,7 +5,10 @@
 - ``'sa'``: pyamg smoothed aggregation + CG,
 - ``'jacobi-cg'``: CG with a diagonal preconditioner (scipy),
 - ``'direct'``: sparse LU (scipy SuperLU); exact to rounding, for small and medium systems,
-- ``'auto'``: direct below ``AUTO_DIRECT_MAX`` unknowns, else ``'rs'``.
+- ``'auto'``: Jacobi-CG capped at ``AUTO_JACOBI_MAXITER`` iterations, then Ruge-Stuben AMG-CG from where it
+  stopped. On packings at moderate contrast Jacobi-CG was the fastest method at every size (no set-up; see
+  benchmarks/speed_accuracy.md); at high contrast it needs hundreds of iterations and AMG takes over, so the
+  cap bounds the loss to about the cost of the AMG set-up.
 
 Every solve reports its iterations and its true relative residual ||b - A x|| / ||b||, and raises
 :class:`netheat.SolverError` when it does not reach the tolerance.
@@ -23,8 +26,8 @@ import scipy.sparse.linalg as spla
 from .errors import InputError, SolverError
 
 SOLVERS = ("rs", "sa", "jacobi-cg", "direct", "auto")
-#: Below this many unknowns ``solver='auto'`` uses the direct solver.
-AUTO_DIRECT_MAX = 20000
+#: Iterations of Jacobi-CG that ``solver='auto'`` tries before it switches to Ruge-Stuben AMG-CG.
+AUTO_JACOBI_MAXITER = 300
 
 
 @dataclass
@@ -93,7 +96,18 @@ def solve_linear(A, b, solver: str = "rs", tol: float = 1e-10, maxiter: int | No
     b = np.asarray(b, dtype=np.float64)
     n = A.shape[0]
     if solver == "auto":
-        solver = "direct" if n <= AUTO_DIRECT_MAX else "rs"
+        t_auto = time.perf_counter()
+        try:
+            x, st = solve_linear(A, b, "jacobi-cg", tol=tol, maxiter=AUTO_JACOBI_MAXITER, x0=x0)
+            st.solver = "auto:jacobi-cg"
+            return x, st
+        except SolverError as exc:
+            x_j = getattr(exc, "x", None)
+            x, st = solve_linear(A, b, "rs", tol=tol, maxiter=maxiter, x0=x_j)
+            st.solver = "auto:jacobi-cg>rs"
+            st.iterations += AUTO_JACOBI_MAXITER
+            st.seconds = time.perf_counter() - t_auto
+            return x, st
     if n == 0:
         return np.zeros(0), SolveStats(solver, 0, 0.0, 0.0, tol=tol)
     if not (np.all(np.isfinite(A.data)) and np.all(np.isfinite(b))):
@@ -134,8 +148,10 @@ def solve_linear(A, b, solver: str = "rs", tol: float = 1e-10, maxiter: int | No
     res = relative_residual(A, x, b)
     st = SolveStats(solver, its, res, seconds, setup, tol, res <= slack * tol, history, hierarchy)
     if not st.converged:
-        raise SolverError(f"no convergence to relative residual {tol:g}", residual=res, iterations=its,
+        err = SolverError(f"no convergence to relative residual {tol:g}", residual=res, iterations=its,
                           solver=solver)
+        err.x = x  # the last iterate, e.g. a warm start for another method
+        raise err
     return x, st
 
 

@@ -175,3 +175,14 @@ def test_degenerate_planar_packing():
     across = nh.effective_conductivity(pk, glass, gas, axis="z", solver="direct")
     G = across.conductance.G
     assert across.heat_inflow == pytest.approx(30 * G[across.units.wall >= 0][0] / 2, rel=1e-9)
+
+
+@pytest.mark.parametrize("contrast", [1.0, 1e10])
+def test_auto_solver_falls_back_to_amg_at_high_contrast(bed, contrast):
+    u = find_units(bed)
+    G = 1e-3 * 10 ** (np.random.default_rng(1).random(u.n_units) * np.log10(contrast))
+    net = assemble(u, G)
+    xd, _ = solve_linear(net.A, net.b, "direct")
+    x, st = solve_linear(net.A, net.b, "auto", tol=1e-10)
+    assert np.max(np.abs(x - xd)) < 1e-7 and st.residual < 1e-9
+    assert st.solver == ("auto:jacobi-cg" if contrast == 1.0 else "auto:jacobi-cg>rs")

@@ -1,0 +1,124 @@
+"""Packing stiffness against keff accuracy and LAMMPS cost (the least model a scene needs, part 3).
+
+One protocol, run at simulated Young's moduli E = 63 MPa, 630 MPa, 6.3 GPa and the real 63 GPa: pour 300 glass
+grains of 2.3 mm into a cylinder of 7 mm radius (same seed), press them to 1 MPa with the lid (the paper's
+pre-compression). keff is computed with the real-modulus Hertz contact radius (a_real = a_sim (E*_sim/E*_real)^(1/3),
+netheat's default for packings that record E_sim) and compared with the 63 GPa packing, in helium at 1e5 Pa
+(gas-dominated) and 10 Pa (contact-dominated, lambda ~ 500), and without the radius correction too.
+
+Usage::
+
+    python benchmarks/stiffness.py [--grains 300] [--overwrite]
+
+Writes benchmarks/stiffness.csv and stiffness.png; prints the softest modulus within 1 %.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import io
+import json
+import sys
+import time
+import warnings
+from pathlib import Path
+
+import numpy as np
+
+HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE.parent))
+
+import netheat as nh  # noqa: E402
+from netheat.io import atomic_write_text  # noqa: E402
+
+MODULI = [63e6, 630e6, 6.3e9, 63e9]
+PRESSURES = [10.0, 1e5]
+SOLID = nh.materials.GLASS
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--grains", type=int, default=300)
+    ap.add_argument("--cylinder", type=float, default=7e-3)
+    ap.add_argument("--overwrite", action="store_true")
+    a = ap.parse_args(argv)
+    from netheat.lammps import compress, pour
+    warnings.simplefilter("ignore")
+    cache = HERE / ".cache"
+    cache.mkdir(exist_ok=True)
+    made = {}
+    for E in MODULI:
+        path = cache / f"stiffness_{a.grains}_{E:.0e}.dump"
+        meta_path = cache / (path.name + ".cost.json")
+        if not path.exists():
+            t = time.perf_counter()
+            bed = pour(a.grains, 2.3e-3, cylinder=a.cylinder, solid=SOLID, modulus=E, seed=11, progress=False)
+            t_pour = time.perf_counter() - t
+            t = time.perf_counter()
+            res = compress(bed.packing, pressure=1e6, solid=SOLID, modulus=E, out=path, progress=False)
+            t_comp = time.perf_counter() - t
+            meta_path.write_text(json.dumps({"pour_s": t_pour, "compress_s": t_comp, "pour_steps": bed.steps,
+                                             "compress_steps": res.steps, "stress_error": res.measured.get("stress_error"),
+                                             "settled": bool(res.settled and bed.settled)}))
+            print(f"E = {E:.3g} Pa: pour {t_pour:.0f} s, compress {t_comp:.0f} s", flush=True)
+        made[E] = (nh.read_packing(path), json.loads(meta_path.read_text()))
+    rows = []
+    ref = {}
+    for E in sorted(MODULI, reverse=True):
+        pk, cost = made[E]
+        for p in PRESSURES:
+            for corr in (True, False):
+                r = nh.effective_conductivity(pk, SOLID, nh.Gas.helium(p, 293.15), real_contact_radius=corr)
+                if E == max(MODULI):
+                    ref[(p, corr)] = r.keff_gradient
+                st = nh.structure(pk)
+                rows.append({"E_sim_Pa": E, "pressure_He_Pa": p, "hertz_correction": corr,
+                             "keff_gradient": r.keff_gradient, "keff_inflow": r.keff_inflow,
+                             "rel_error_vs_63GPa": (r.keff_gradient - ref[(p, True)]) / ref[(p, True)],
+                             "phi_V_mean": st.phi_V_mean, "S6_mean": st.S6_mean,
+                             "contacts_per_grain": 2 * r.n_contacts / pk.n_grains,
+                             "max_overlap_over_r": float(np.max(r.units.overlap / r.units.r_eff)),
+                             "lammps_seconds": cost["pour_s"] + cost["compress_s"], "pour_s": cost["pour_s"],
+                             "compress_s": cost["compress_s"], "lammps_steps": cost["pour_steps"] + cost["compress_steps"],
+                             "settled": cost["settled"], "stress_error": cost["stress_error"]})
+                print({k: (f"{v:.4g}" if isinstance(v, float) else v) for k, v in rows[-1].items()}, flush=True)
+    buf = io.StringIO()
+    w = csv.DictWriter(buf, fieldnames=list(rows[0]))
+    w.writeheader()
+    w.writerows(rows)
+    atomic_write_text(HERE / "stiffness.csv", buf.getvalue(), overwrite=a.overwrite)
+    ok = [E for E in sorted(MODULI) if all(abs(r["rel_error_vs_63GPa"]) <= 0.01 for r in rows
+                                           if r["E_sim_Pa"] == E and r["hertz_correction"])]
+    rec = ok[0] if ok else None
+    summary = {"recommended_E_sim": rec, "criterion": "|keff error| <= 1 % at 10 Pa and 1e5 Pa, with the Hertz "
+               "radius correction, against the 63 GPa packing",
+               "command": f"python benchmarks/stiffness.py --grains {a.grains}"}
+    atomic_write_text(HERE / "stiffness.json", json.dumps(summary, indent=1) + "\n", overwrite=a.overwrite)
+    print(json.dumps(summary))
+    from matplotlib.figure import Figure
+    png = HERE / "stiffness.png"
+    if png.exists() and not a.overwrite:
+        raise SystemExit(f"{png} exists; pass --overwrite")
+    fig = Figure(figsize=(6.2, 4.2), constrained_layout=True)
+    ax = fig.subplots()
+    for p, m in zip(PRESSURES, "os"):
+        for corr, ls in ((True, "-"), (False, ":")):
+            sel = sorted((r for r in rows if r["pressure_He_Pa"] == p and r["hertz_correction"] == corr
+                          and r["E_sim_Pa"] < max(MODULI)), key=lambda r: r["E_sim_Pa"])
+            ax.loglog([r["lammps_seconds"] for r in sel], [abs(r["rel_error_vs_63GPa"]) + 1e-6 for r in sel],
+                      m + ls, label=f"He {p:g} Pa, {'real Hertz radius' if corr else 'simulated radius'}")
+            for r in sel:
+                ax.annotate(f"{r['E_sim_Pa'] / 1e9:g} GPa", (r["lammps_seconds"], abs(r["rel_error_vs_63GPa"]) + 1e-6),
+                            fontsize=6)
+    ax.axhline(0.01, color="k", lw=0.8)
+    ax.set_xlabel("LAMMPS wall time, pour + compress [s]")
+    ax.set_ylabel("|keff error| against the 63 GPa packing [-]")
+    ax.set_title(f"{a.grains} glass grains, 1 MPa; 63 GPa run took {made[max(MODULI)][1]['pour_s'] + made[max(MODULI)][1]['compress_s']:.0f} s")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=7)
+    fig.savefig(png, dpi=120)
+
+
+if __name__ == "__main__":
+    main()
