@@ -6,6 +6,9 @@ pre-compression). keff is computed with the real-modulus Hertz contact radius (a
 netheat's default for packings that record E_sim) and compared with the 63 GPa packing, in helium at 1e5 Pa
 (gas-dominated) and 10 Pa (contact-dominated, lambda ~ 500), and without the radius correction too.
 
+A second protocol keeps the soft modulus but presses under force similarity (compress(similarity=True)): lid
+stress and gravity scaled by E*_sim/E*_real, so that the quasi-static overlaps are those of the real modulus.
+
 Usage::
 
     python benchmarks/stiffness.py [--grains 300] [--overwrite]
@@ -63,17 +66,35 @@ def main(argv=None):
                                              "settled": bool(res.settled and bed.settled)}))
             print(f"E = {E:.3g} Pa: pour {t_pour:.0f} s, compress {t_comp:.0f} s", flush=True)
         made[E] = (nh.read_packing(path), json.loads(meta_path.read_text()))
+    for E in MODULI[:-1]:
+        path = cache / f"stiffness_{a.grains}_{E:.0e}_similar.dump"
+        meta_path = cache / (path.name + ".cost.json")
+        if not path.exists():
+            t = time.perf_counter()
+            bed = pour(a.grains, 2.3e-3, cylinder=a.cylinder, solid=SOLID, modulus=E, seed=11, progress=False)
+            t_pour = time.perf_counter() - t
+            t = time.perf_counter()
+            res = compress(bed.packing, pressure=1e6, solid=SOLID, modulus=E, out=path, progress=False,
+                           similarity=True)
+            t_comp = time.perf_counter() - t
+            meta_path.write_text(json.dumps({"pour_s": t_pour, "compress_s": t_comp, "pour_steps": bed.steps,
+                                             "compress_steps": res.steps, "stress_error": res.measured.get("stress_error"),
+                                             "settled": bool(res.settled and bed.settled)}))
+            print(f"E = {E:.3g} Pa, force-similar compression: pour {t_pour:.0f} s, compress {t_comp:.0f} s", flush=True)
+        made[(E, "similar")] = (nh.read_packing(path), json.loads(meta_path.read_text()))
     rows = []
     ref = {}
-    for E in sorted(MODULI, reverse=True):
-        pk, cost = made[E]
+    keys = sorted(MODULI, reverse=True) + [(E, "similar") for E in sorted(MODULI[:-1], reverse=True)]
+    for key in keys:
+        pk, cost = made[key]
+        E, proto = (key, "plain") if not isinstance(key, tuple) else (key[0], "force-similar")
         for p in PRESSURES:
-            for corr in (True, False):
+            for corr in ((True, False) if proto == "plain" else (True,)):
                 r = nh.effective_conductivity(pk, SOLID, nh.Gas.helium(p, 293.15), real_contact_radius=corr)
                 if E == max(MODULI):
                     ref[(p, corr)] = r.keff_gradient
                 st = nh.structure(pk)
-                rows.append({"E_sim_Pa": E, "pressure_He_Pa": p, "hertz_correction": corr,
+                rows.append({"E_sim_Pa": E, "protocol": proto, "pressure_He_Pa": p, "hertz_correction": corr,
                              "keff_gradient": r.keff_gradient, "keff_inflow": r.keff_inflow,
                              "rel_error_vs_63GPa": (r.keff_gradient - ref[(p, True)]) / ref[(p, True)],
                              "phi_V_mean": st.phi_V_mean, "S6_mean": st.S6_mean,
@@ -88,11 +109,16 @@ def main(argv=None):
     w.writeheader()
     w.writerows(rows)
     atomic_write_text(HERE / "stiffness.csv", buf.getvalue(), overwrite=a.overwrite)
-    ok = [E for E in sorted(MODULI) if all(abs(r["rel_error_vs_63GPa"]) <= 0.01 for r in rows
-                                           if r["E_sim_Pa"] == E and r["hertz_correction"])]
-    rec = ok[0] if ok else None
+    rec = {}
+    for proto in ("plain", "force-similar"):
+        ok = [E for E in sorted(MODULI) if any(r["E_sim_Pa"] == E and r["protocol"] == proto for r in rows)
+              and all(abs(r["rel_error_vs_63GPa"]) <= 0.01 for r in rows
+                      if r["E_sim_Pa"] == E and r["protocol"] == proto and r["hertz_correction"])]
+        rec[proto] = ok[0] if ok else None
     summary = {"recommended_E_sim": rec, "criterion": "|keff error| <= 1 % at 10 Pa and 1e5 Pa, with the Hertz "
                "radius correction, against the 63 GPa packing",
+               "errors": [{k: r[k] for k in ("E_sim_Pa", "protocol", "pressure_He_Pa", "hertz_correction",
+                                             "rel_error_vs_63GPa", "phi_V_mean", "lammps_seconds")} for r in rows],
                "command": f"python benchmarks/stiffness.py --grains {a.grains}"}
     atomic_write_text(HERE / "stiffness.json", json.dumps(summary, indent=1) + "\n", overwrite=a.overwrite)
     print(json.dumps(summary))
@@ -103,11 +129,13 @@ def main(argv=None):
     fig = Figure(figsize=(6.2, 4.2), constrained_layout=True)
     ax = fig.subplots()
     for p, m in zip(PRESSURES, "os"):
-        for corr, ls in ((True, "-"), (False, ":")):
+        for proto, corr, ls in (("plain", True, "-"), ("plain", False, ":"), ("force-similar", True, "--")):
             sel = sorted((r for r in rows if r["pressure_He_Pa"] == p and r["hertz_correction"] == corr
-                          and r["E_sim_Pa"] < max(MODULI)), key=lambda r: r["E_sim_Pa"])
+                          and r["protocol"] == proto and r["E_sim_Pa"] < max(MODULI)), key=lambda r: r["E_sim_Pa"])
+            lab = {("plain", True): "real Hertz radius", ("plain", False): "simulated radius",
+                   ("force-similar", True): "force-similar compression"}[(proto, corr)]
             ax.loglog([r["lammps_seconds"] for r in sel], [abs(r["rel_error_vs_63GPa"]) + 1e-6 for r in sel],
-                      m + ls, label=f"He {p:g} Pa, {'real Hertz radius' if corr else 'simulated radius'}")
+                      m + ls, label=f"He {p:g} Pa, {lab}")
             for r in sel:
                 ax.annotate(f"{r['E_sim_Pa'] / 1e9:g} GPa", (r["lammps_seconds"], abs(r["rel_error_vs_63GPa"]) + 1e-6),
                             fontsize=6)

@@ -26,7 +26,8 @@ SIM_MODULUS_KEYS = ("E_sim", "nu_sim")
 
 def hertz_radius_scale(packing: Packing, solid: Solid) -> float:
     """a_real / a_sim = (E*_sim / E*_real)^(1/3) at the same contact force (Hertz), for a packing whose
-    metadata records the simulated modulus ``E_sim`` (and optionally ``nu_sim``); 1 otherwise.
+    metadata records the simulated modulus ``E_sim`` (and optionally ``nu_sim``); 1 otherwise. A packing
+    pressed under force similarity records ``E_contact`` (the modulus its overlaps belong to), which wins.
 
     Examples
     --------
@@ -35,10 +36,12 @@ def hertz_radius_scale(packing: Packing, solid: Solid) -> float:
     >>> round(hertz_radius_scale(pk, nh.materials.GLASS), 6)
     0.1
     """
-    E_sim = packing.metadata.get("E_sim")
+    # E_contact: the modulus the overlaps belong to (a force-similar compression records the real one).
+    md = packing.metadata
+    E_sim = md.get("E_contact", md.get("E_sim"))
     if E_sim is None:
         return 1.0
-    nu_sim = packing.metadata.get("nu_sim", solid.nu)
+    nu_sim = md.get("nu_contact", md.get("nu_sim", solid.nu))
     try:
         E_sim, nu_sim = float(E_sim), float(nu_sim)
     except (TypeError, ValueError):

@@ -98,6 +98,10 @@ def add_commands(subparsers):
     c.add_argument("packing", help="packing file")
     c.add_argument("--pressure", type=float, default=1e6, help="target stress on the lid [Pa] (paper: 1e6)")
     c.add_argument("--max-time", type=float, default=2.0, help="simulated time limit [s]")
+    c.add_argument("--no-similarity", action="store_true",
+                   help="press at the real stress and gravity with the soft modulus (overlaps then belong to E_sim "
+                        "and netheat corrects the contact radius); default: scale stress and gravity by "
+                        "E*_sim/E*_real so the overlaps are the real ones (benchmarks/stiffness.md)")
     _common(c, None)
     c.set_defaults(func=handle_compress)
     return pack
@@ -137,7 +141,7 @@ def handle_vibrate(a):
 
 def handle_compress(a):
     res = compress(a.packing, pressure=a.pressure, out=a.out, solid=a.solid, modulus=a.modulus,
-                   overwrite=a.overwrite, resume=a.resume, max_time=a.max_time,
+                   overwrite=a.overwrite, resume=a.resume, max_time=a.max_time, similarity=not a.no_similarity,
                    checkpoint_seconds=a.checkpoint_seconds, progress=not a.quiet, **_model_kw(a))
     m = res.measured
     return res.to_dict(), _text(res, [f"  lid stress {m['stress']:.5g} Pa (target {m['pressure']:.5g} Pa, "

@@ -830,7 +830,7 @@ def _write_snapshot(lmp, sess, ids, cont, shift, zbot, pk, solid, model, dt, saf
 def compress(packing, *, pressure=1e6, out=None, solid=None, modulus=None, overwrite=False, resume=False,
              restitution=None, friction=None, wall_friction=None, safety=COMPRESS_SAFETY, force_tol=FORCE_TOL,
              settle_tol=COMPRESS_KE_TOL, lid_speed=None, max_time=2.0, checkpoint_seconds=CHECKPOINT_SECONDS,
-             progress=True) -> PackResult:
+             progress=True, similarity=True) -> PackResult:
     """Press a packing with a flat lid to a target stress, servo-controlled on the measured lid force.
 
     A lid starts a quarter diameter above the highest grain and moves down at ``lid_speed`` while free; fix
@@ -853,11 +853,18 @@ def compress(packing, *, pressure=1e6, out=None, solid=None, modulus=None, overw
         simulated time, 0.05 m/s in 0.28 s, with the same stress and force balance.
     max_time : float
         Simulated time limit [s].
+    similarity : bool
+        Scale every force with the modulus: the lid stress and gravity become s P and s g with
+        s = E*_sim / E*_real. Hertz overlaps go as (F/E*)^(2/3) and Coulomb friction as a force ratio, so the
+        quasi-static end state has the overlaps the real modulus would have at the real load, at the cost of
+        the soft modulus. The packing then records ``E_contact`` = E_real (the modulus its overlaps belong to)
+        and netheat applies no Hertz radius correction (benchmarks/stiffness.py measures the difference).
 
     Returns
     -------
     PackResult
-        ``measured['stress']`` is the chunk-averaged lid force over the cross-section [Pa].
+        ``measured['stress']`` is the chunk-averaged lid force over the cross-section [Pa], in real units
+        (divided by s under ``similarity``).
 
     Examples
     --------
@@ -884,9 +891,13 @@ def compress(packing, *, pressure=1e6, out=None, solid=None, modulus=None, overw
     v_lid = float(lid_speed) if lid_speed is not None else LID_SPEED
     v_lid = _pos("lid_speed", v_lid)
     chunk = max(100, int(round(0.002 / dt)))  # 2 ms of simulated time per chunk
-    F = P * cont.area
+    # Force similarity: s scales the lid stress and gravity so that the overlaps match the real modulus.
+    s = reduced_modulus(model.E_sim, model.nu) / reduced_modulus(solid.E, solid.nu) if similarity else 1.0
+    P_sim = P * s
+    F = P_sim * cont.area
     params = {"source": str(pk.source), "n_grains": pk.n_grains, "pressure": P, **asdict(model), "dt": dt,
-              "force_tol": force_tol, "settle_tol": settle_tol, "lid_speed": v_lid, "max_time": max_time}
+              "force_tol": force_tol, "settle_tol": settle_tol, "lid_speed": v_lid, "max_time": max_time,
+              "similarity": bool(similarity)}
     sess = _Session("compress", out, params, resume, overwrite, checkpoint_seconds, progress)
     ok = False
     try:
@@ -897,8 +908,8 @@ def compress(packing, *, pressure=1e6, out=None, solid=None, modulus=None, overw
         else:
             data, ids = _start_data(sess, pk, cont, shift, zbot, model, 2.0 * dmax)
             zlid0 = float(np.max(pk.positions[:, 2] + pk.radii)) + 0.25 * dmax
-        variables = {**model.lammps_vars(), **cont.lammps_vars(), "dt": dt, "skin": 0.1 * dmax, "g": GRAVITY,
-                     "zbot": zbot, "thermo_n": chunk, "pressure": P, "area": cont.area, "zlid0": zlid0,
+        variables = {**model.lammps_vars(), **cont.lammps_vars(), "dt": dt, "skin": 0.1 * dmax, "g": GRAVITY * s,
+                     "zbot": zbot, "thermo_n": chunk, "pressure": P_sim, "area": cont.area, "zlid0": zlid0,
                      "v_lid": v_lid}
         lmp = sess.start("compress.in", variables, data)
         s_first = lmp.step
@@ -915,16 +926,23 @@ def compress(packing, *, pressure=1e6, out=None, solid=None, modulus=None, overw
                                        settle_tol, scale, on_target, step0)
         g = lmp.gather()
         zlid = th["v_zlid"]
-        stress = th["f_avg[3]"] / cont.area
-        meta = _stage_meta(pk, solid, model, dt, safety, lmp, th, "compress",
-                           {"pressure": P, "stress_measured": stress, "lid_force": th["f_avg[3]"],
-                            "lid_position": zlid, "settled": settled, "settle_tol": settle_tol,
-                            "force_tol": force_tol, "lid_speed": v_lid})
+        stress = th["f_avg[3]"] / cont.area / s
+        extra = {"pressure": P, "stress_measured": stress, "lid_force": th["f_avg[3]"] / s,
+                 "lid_position": zlid, "settled": settled, "settle_tol": settle_tol,
+                 "force_tol": force_tol, "lid_speed": v_lid, "similarity": bool(similarity)}
+        if similarity:
+            extra.update({"force_scale": s, "pressure_simulated": P_sim, "gravity_simulated": GRAVITY * s,
+                          "E_contact": solid.E, "nu_contact": solid.nu, "contact_radius_scale": 1.0})
+        meta = _stage_meta(pk, solid, model, dt, safety, lmp, th, "compress", extra)
         newpk = _export(g, ids, cont, shift, zbot, zlid, meta)
         path = write_packing(newpk, out, overwrite=overwrite) if out is not None and sess.rank == 0 else \
             (Path(out) if out is not None else None)
-        meas = {**_measured(th, g, cont, zbot), "max_overlap": newpk.metadata["max_overlap_measured"],
-                "lid_force": th["f_avg[3]"], "target_force": F, "stress": stress, "pressure": P,
+        meas = _measured(th, g, cont, zbot)
+        for key in ("bottom_force", "side_force", "weight"):  # real units under force similarity
+            if meas.get(key) is not None:
+                meas[key] = meas[key] / s
+        meas = {**meas, "max_overlap": newpk.metadata["max_overlap_measured"],
+                "lid_force": th["f_avg[3]"] / s, "target_force": F / s, "stress": stress, "pressure": P,
                 "stress_error": stress / P - 1.0, "lid_position": zlid}
         res = PackResult("compress", newpk, path, (), lmp.step - step0, lmp.step, th["Time"], sess.seconds,
                          settled, sess.resumed, meas, lmp.step - s_first)
