@@ -59,7 +59,8 @@ def main(argv=None):
             bed = pour(a.grains, 2.3e-3, cylinder=a.cylinder, solid=SOLID, modulus=E, seed=11, progress=False)
             t_pour = time.perf_counter() - t
             t = time.perf_counter()
-            res = compress(bed.packing, pressure=1e6, solid=SOLID, modulus=E, out=path, progress=False)
+            res = compress(bed.packing, pressure=1e6, solid=SOLID, modulus=E, out=path, progress=False,
+                           similarity=False)
             t_comp = time.perf_counter() - t
             meta_path.write_text(json.dumps({"pour_s": t_pour, "compress_s": t_comp, "pour_steps": bed.steps,
                                              "compress_steps": res.steps, "stress_error": res.measured.get("stress_error"),
