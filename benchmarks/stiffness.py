@@ -50,9 +50,9 @@ def main(argv=None):
     warnings.simplefilter("ignore")
     cache = HERE / ".cache"
     cache.mkdir(exist_ok=True)
-    made = {}
-    for E in MODULI:
-        path = cache / f"stiffness_{a.grains}_{E:.0e}.dump"
+    def make(E, similarity):
+        """Pour + press at modulus E (cached): the packing and what LAMMPS cost."""
+        path = cache / f"stiffness_{a.grains}_{E:.0e}{'_similar' if similarity else ''}.dump"
         meta_path = cache / (path.name + ".cost.json")
         if not path.exists():
             t = time.perf_counter()
@@ -60,29 +60,16 @@ def main(argv=None):
             t_pour = time.perf_counter() - t
             t = time.perf_counter()
             res = compress(bed.packing, pressure=1e6, solid=SOLID, modulus=E, out=path, progress=False,
-                           similarity=False)
+                           similarity=similarity)
             t_comp = time.perf_counter() - t
             meta_path.write_text(json.dumps({"pour_s": t_pour, "compress_s": t_comp, "pour_steps": bed.steps,
                                              "compress_steps": res.steps, "stress_error": res.measured.get("stress_error"),
                                              "settled": bool(res.settled and bed.settled)}))
-            print(f"E = {E:.3g} Pa: pour {t_pour:.0f} s, compress {t_comp:.0f} s", flush=True)
-        made[E] = (nh.read_packing(path), json.loads(meta_path.read_text()))
-    for E in MODULI[:-1]:
-        path = cache / f"stiffness_{a.grains}_{E:.0e}_similar.dump"
-        meta_path = cache / (path.name + ".cost.json")
-        if not path.exists():
-            t = time.perf_counter()
-            bed = pour(a.grains, 2.3e-3, cylinder=a.cylinder, solid=SOLID, modulus=E, seed=11, progress=False)
-            t_pour = time.perf_counter() - t
-            t = time.perf_counter()
-            res = compress(bed.packing, pressure=1e6, solid=SOLID, modulus=E, out=path, progress=False,
-                           similarity=True)
-            t_comp = time.perf_counter() - t
-            meta_path.write_text(json.dumps({"pour_s": t_pour, "compress_s": t_comp, "pour_steps": bed.steps,
-                                             "compress_steps": res.steps, "stress_error": res.measured.get("stress_error"),
-                                             "settled": bool(res.settled and bed.settled)}))
-            print(f"E = {E:.3g} Pa, force-similar compression: pour {t_pour:.0f} s, compress {t_comp:.0f} s", flush=True)
-        made[(E, "similar")] = (nh.read_packing(path), json.loads(meta_path.read_text()))
+            print(f"E = {E:.3g} Pa, similarity {similarity}: pour {t_pour:.0f} s, compress {t_comp:.0f} s", flush=True)
+        return nh.read_packing(path), json.loads(meta_path.read_text())
+
+    made = {E: make(E, False) for E in MODULI}
+    made.update({(E, "similar"): make(E, True) for E in MODULI[:-1]})
     rows = []
     ref = {}
     keys = sorted(MODULI, reverse=True) + [(E, "similar") for E in sorted(MODULI[:-1], reverse=True)]
