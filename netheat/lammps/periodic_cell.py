@@ -25,7 +25,8 @@ from .stiffness import contact_radius_scale, reduced_modulus, time_step
 def compress_periodic(diameters, solid: Solid, pressure: float = 1e5, modulus: float | None = None,
                       phi_start: float = 0.35, seed: int = 1, friction: float = 0.3, restitution: float = 0.5,
                       pressure_tol: float = 0.02, max_strain_rate: float | None = None, max_time: float = 1.0,
-                      chunk: int = 2000, workdir=None, progress: bool = False) -> tuple[Packing, dict]:
+                      chunk: int = 2000, workdir=None, progress: bool = False,
+                      similarity: bool = False) -> tuple[Packing, dict]:
     """Make a fully periodic packing of grains with the given diameters at isotropic ``pressure`` [Pa].
 
     Parameters
@@ -40,6 +41,12 @@ def compress_periodic(diameters, solid: Solid, pressure: float = 1e5, modulus: f
         Relative tolerance on the chunk-averaged virial pressure.
     max_strain_rate : float, optional
         Largest |d ln L / dt| [1/s]; default 2 % of the mean diameter per 1000 Rayleigh-time steps.
+    similarity : bool
+        Press to s x pressure with s = E*_sim / E*_real, so that the Hertz overlaps are those of the real
+        modulus at the real pressure (as :func:`netheat.lammps.compress`; benchmarks/stiffness.md). The packing
+        then records ``E_contact`` = E_real and netheat applies no contact-radius correction. Off by default:
+        at the scaled target (1e-3 of the pressure at E/1000) this servo did not settle (the pressure of a
+        barely jammed cell swings by orders of magnitude per chunk); a slower controller is future work.
 
     Returns
     -------
@@ -54,6 +61,8 @@ def compress_periodic(diameters, solid: Solid, pressure: float = 1e5, modulus: f
     if not pressure > 0:
         raise InputError(f"pressure must be positive, got {pressure}", field="pressure", value=pressure)
     E_sim = solid.E / 1000.0 if modulus is None else float(modulus)
+    s = E_sim / solid.E if similarity else 1.0  # same nu: E*_sim / E*_real
+    target = pressure * s
     r = d / 2
     dt = time_step(r.min(), E_sim, solid.nu, solid.density)
     rng = np.random.default_rng(seed)
@@ -89,10 +98,10 @@ def compress_periodic(diameters, solid: Solid, pressure: float = 1e5, modulus: f
             P = lmp.variable("P")
             ekin = lmp.variable("ekin")
             P_hist.append(P)
-            err = (P - pressure) / pressure
+            err = (P - target) / target
             # servo: strain rate proportional to the pressure error, capped
             rate = float(np.clip(-rate_max * (-err) if P > 0 else -rate_max, -rate_max, rate_max))
-            ek_ratio = ekin / (d.size * pressure * np.mean(d ** 3))
+            ek_ratio = ekin / (d.size * target * np.mean(d ** 3))
             if abs(err) < pressure_tol and ek_ratio < 1e-4:
                 held += 1
                 if held >= 3:
@@ -111,11 +120,14 @@ def compress_periodic(diameters, solid: Solid, pressure: float = 1e5, modulus: f
     phi = float(np.sum(np.pi / 6 * d ** 3) / (xhi - xlo) ** 3)
     settled = held >= 3
     scale = contact_radius_scale(reduced_modulus(E_sim, solid.nu), reduced_modulus(solid.E, solid.nu))
-    meta = {"protocol": "compress_periodic", "pressure": pressure, "pressure_measured": P_hist[-1],
+    meta = {"protocol": "compress_periodic", "pressure": pressure, "pressure_measured": P_hist[-1] / s,
+            "similarity": bool(similarity), "force_scale": s,
             "E_sim": E_sim, "nu_sim": solid.nu, "E_real": solid.E, "nu_real": solid.nu,
             "contact_radius_scale": scale, "dt": dt, "seed": seed, "phi": phi, "settled": settled,
             "friction": friction, "restitution": restitution, "solid": solid.name, "steps": steps}
+    if similarity:
+        meta.update({"E_contact": solid.E, "nu_contact": solid.nu, "contact_radius_scale": 1.0})
     pk = Packing(g.positions, g.radii, box=box, ids=g.ids, metadata=meta, max_overlap=0.2)
-    measured = {"pressure": P_hist[-1], "pressure_error": (P_hist[-1] - pressure) / pressure, "phi": phi,
+    measured = {"pressure": P_hist[-1] / s, "pressure_error": (P_hist[-1] - target) / target, "phi": phi,
                 "steps": steps, "seconds": seconds, "settled": settled, "L": xhi - xlo}
     return pk, measured
