@@ -4,15 +4,15 @@ The paper's HotDisk numbers exist only in its Fig. 5 (validation-data.md 3.1: no
 compares with what exists: the plausibility bands and correlations of validation-data.md 3.3-3.4 (label M) and
 the paper's qualitative finding (steel keff rises with load, glass is insensitive).
 
-Scene: 2 mm beads poured by LAMMPS (netheat.lammps.pour) into a cylinder of 20 mm diameter (1500 grains, a bed
-about 30 mm high), then pressed by a flat lid (netheat.lammps.compress) through the loads 0.01-2 MPa in
-sequence, for each material with its own (softened) modulus; the thermal side uses the real moduli for the
-contact radius (a_real = a_sim (E*_sim/E*_real)^(1/3)). Air at 1 atm and 25 C. keff by inflow [2-16] (between
+Scene: 2 mm beads poured by LAMMPS (netheat.lammps.pour) into a cylinder of 12 mm diameter (400 grains, a bed
+about 16 mm high), then pressed by a flat lid (netheat.lammps.compress, force-similar: stress and gravity
+scaled with the softened modulus, so that the overlaps are those of the real moduli) through the loads
+0.03-2 MPa in sequence, for each material with its own modulus. Air at 1 atm and 25 C. keff by inflow [2-16] (between
 the bottom plate and the lid, wall resistances included, as an experiment sees them) and by gradient [2-17].
 
 Usage::
 
-    python validation/glass_steel_load.py [--grains 1500] [--overwrite]
+    python validation/glass_steel_load.py [--grains 400] [--overwrite]
 
 Writes validation/glass_steel_load.csv and .png.
 """
@@ -36,7 +36,7 @@ sys.path.insert(0, str(HERE.parent))
 import netheat as nh  # noqa: E402
 from netheat.io import atomic_write_text  # noqa: E402
 
-LOADS = [0.01e6, 0.03e6, 0.1e6, 0.3e6, 1.0e6, 2.0e6]
+LOADS = [0.03e6, 0.1e6, 0.3e6, 1.0e6, 2.0e6]
 GAS = nh.Gas.air(101325.0, 298.15)
 # validation-data.md 3.3 (M): unloaded plausibility bands, and 3.4 (M): contact-only mean-field route (ii)
 BANDS = {"glass": (0.17, 0.21), "steel304": (0.30, 0.50)}
@@ -47,8 +47,8 @@ ZBS_FLAT = {"glass": 0.196, "steel304": 0.479}  # ZBS (phi_flat = 0.0077) at phi
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--grains", type=int, default=1500)
-    ap.add_argument("--cylinder", type=float, default=10e-3, help="cylinder radius [m]")
+    ap.add_argument("--grains", type=int, default=400)
+    ap.add_argument("--cylinder", type=float, default=6e-3, help="cylinder radius [m]")
     ap.add_argument("--overwrite", action="store_true")
     a = ap.parse_args(argv)
     from netheat.lammps import compress, pour
@@ -122,7 +122,7 @@ def main(argv=None):
         ax.semilogx([p / 1e6 for p, _ in ri], [v for _, v in ri], ":", color=c, label=f"{name} contact-only route (M)")
     ax.set_xlabel("load [MPa]")
     ax.set_ylabel("k_eff [W/m/K]")
-    ax.set_title(f"2 mm beads in air, cylinder D = {2 * a.cylinder * 1e3:.0f} mm")
+    ax.set_title(f"2 mm beads in air, {a.grains} grains, cylinder D = {2 * a.cylinder * 1e3:.0f} mm")
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=6)
     fig.savefig(png, dpi=120)

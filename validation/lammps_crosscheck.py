@@ -43,7 +43,8 @@ def packings(cache: Path):
         path = cache / f"crosscheck_{name.replace(' ', '_')}.dump"
         if not path.exists():
             bed = pour(600, 2.3e-3, seed=5, progress=False, **kw).packing
-            compress(bed, pressure=1e5, out=path, progress=False)
+            # A code-against-code check needs real contacts, not the real modulus: plain soft compression.
+            compress(bed, pressure=1e5, out=path, progress=False, similarity=False)
         out[name] = nh.read_packing(path)
     return out
 
