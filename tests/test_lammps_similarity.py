@@ -15,9 +15,12 @@ def bed():
 
 
 def mean_overlap(pk):
+    """The Hertz-force-weighted overlap <d^(3/2)>^(2/3) / r of the grain contacts: the sum of d^(3/2) carries
+    the load (F ~ E* R^(1/2) d^(3/2)), so it is the statistic the similarity fixes; a median of ~100 contacts
+    of a 60-grain bed swings with a handful of them."""
     u = find_units(pk)
     gg = (u.wall < 0) & u.contacting
-    return float(np.median(u.overlap[gg] / u.r_eff[gg]))
+    return float(np.mean((u.overlap[gg] / u.r_eff[gg]) ** 1.5) ** (2 / 3))
 
 
 def test_similar_overlaps_do_not_depend_on_the_simulated_modulus(bed):

@@ -849,7 +849,7 @@ def compress(packing, *, pressure=1e6, out=None, solid=None, modulus=None, overw
     settle_tol : float
         E_kin / (N m g d) criterion.
     lid_speed : float, optional
-        Free lid speed v [m/s] (default 0.2). On a 150-grain bed at 630 MPa, 0.2 m/s reached 1 MPa in 0.054 s of
+        Free lid speed v [m/s] (default 0.2, times s^(1/2) under ``similarity``). On a 150-grain bed at 630 MPa, 0.2 m/s reached 1 MPa in 0.054 s of
         simulated time, 0.05 m/s in 0.28 s, with the same stress and force balance.
     max_time : float
         Simulated time limit [s].
@@ -888,11 +888,13 @@ def compress(packing, *, pressure=1e6, out=None, solid=None, modulus=None, overw
         "restitution": restitution, "friction": friction, "wall_friction": wall_friction})
     dmax = 2.0 * float(pk.radii.max())
     dt = safety * rayleigh_time(float(pk.radii.min()), model.E_sim, model.nu, model.density)
-    v_lid = float(lid_speed) if lid_speed is not None else LID_SPEED
-    v_lid = _pos("lid_speed", v_lid)
     chunk = max(100, int(round(0.002 / dt)))  # 2 ms of simulated time per chunk
     # Force similarity: s scales the lid stress and gravity so that the overlaps match the real modulus.
     s = reduced_modulus(model.E_sim, model.nu) / reduced_modulus(solid.E, solid.nu) if similarity else 1.0
+    # With forces scaled by s and masses not, times scale by s^-1/2 and speeds by s^1/2: the dynamically
+    # similar lid speed. (At 0.2 m/s under s = 0.01 the servo overshot and threw the lid and the top grains up.)
+    v_lid = float(lid_speed) if lid_speed is not None else LID_SPEED * np.sqrt(s)
+    v_lid = _pos("lid_speed", v_lid)
     P_sim = P * s
     F = P_sim * cont.area
     params = {"source": str(pk.source), "n_grains": pk.n_grains, "pressure": P, **asdict(model), "dt": dt,
@@ -908,9 +910,14 @@ def compress(packing, *, pressure=1e6, out=None, solid=None, modulus=None, overw
         else:
             data, ids = _start_data(sess, pk, cont, shift, zbot, model, 2.0 * dmax)
             zlid0 = float(np.max(pk.positions[:, 2] + pk.radii)) + 0.25 * dmax
+        # Under similarity gravity is s g: a grain thrown up when the (vibrated) bed's overlaps relax at the new
+        # stiffness would fly ~1/s times higher (0.3 m measured at s = 0.01) and the lid would chase it. A
+        # viscous drag with a relaxation time of 20 ms damps such flights; it does not move a static state.
+        m_mean = model.density * 4.0 / 3.0 * np.pi * float(np.mean(pk.radii ** 3))
+        drag = m_mean / 0.02 if similarity else 0.0
         variables = {**model.lammps_vars(), **cont.lammps_vars(), "dt": dt, "skin": 0.1 * dmax, "g": GRAVITY * s,
                      "zbot": zbot, "thermo_n": chunk, "pressure": P_sim, "area": cont.area, "zlid0": zlid0,
-                     "v_lid": v_lid}
+                     "v_lid": v_lid, "drag": drag}
         lmp = sess.start("compress.in", variables, data)
         s_first = lmp.step
         step0 = sess.state["step0"] if sess.resumed else lmp.step
