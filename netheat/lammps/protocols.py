@@ -476,7 +476,9 @@ def _ke_scale(g) -> float:
 
 
 def _settle(sess, lmp, chunk, min_step, max_step, tol, scale, desc, extra=None, state=None):
-    """Run chunks until E_kin/scale < tol (and ``extra(thermo)``) after ``min_step``; checkpoint on the way."""
+    """Run chunks until E_kin/scale < tol (and ``extra(thermo)``) after ``min_step``; checkpoint on the way.
+
+    ``state`` is what a checkpoint stores: a dict, or a function of the last thermo output (the lid height)."""
     bar = sess.bar(max_step - lmp.step, 0, desc)
     th = lmp.thermo()
     ok = False
@@ -491,7 +493,7 @@ def _settle(sess, lmp, chunk, min_step, max_step, tol, scale, desc, extra=None, 
                 ok = True
                 break
             if sess.checkpoint_due():
-                sess.checkpoint(**(state or {}))
+                sess.checkpoint(**(state(th) if callable(state) else (state or {})))
     finally:
         bar.close()
     return ok, th
@@ -929,8 +931,9 @@ def compress(packing, *, pressure=1e6, out=None, solid=None, modulus=None, overw
         def on_target(th):
             return abs(th["f_avg[3]"] / F - 1.0) < force_tol
 
-        settled, th = _settle_compress(sess, lmp, chunk, step0 + int(t_min / dt), step0 + int(max_time / dt),
-                                       settle_tol, scale, on_target, step0)
+        settled, th = _settle(sess, lmp, chunk, step0 + int(t_min / dt), step0 + int(max_time / dt), settle_tol,
+                              scale, "compress", extra=on_target,
+                              state=lambda th: {"step0": step0, "zlid": th["v_zlid"]})
         g = lmp.gather()
         zlid = th["v_zlid"]
         stress = th["f_avg[3]"] / cont.area / s
@@ -957,24 +960,3 @@ def compress(packing, *, pressure=1e6, out=None, solid=None, modulus=None, overw
         return res
     finally:
         sess.close(ok)
-
-
-def _settle_compress(sess, lmp, chunk, min_step, max_step, tol, scale, on_target, step0):
-    bar = sess.bar(max_step - lmp.step, 0, "compress")
-    th = lmp.thermo()
-    ok = False
-    try:
-        while lmp.step < max_step:
-            lmp.run(chunk, pre=not lmp.ran)
-            th = lmp.thermo()
-            bar.update(chunk)
-            ratio = th["c_ket"] / scale
-            bar.set_postfix_str(f"F_lid={th['f_avg[3]']:.4g} N KE/(Nmgd)={ratio:.1e}", refresh=False)
-            if lmp.step >= min_step and ratio < tol and on_target(th):
-                ok = True
-                break
-            if sess.checkpoint_due():
-                sess.checkpoint(step0=step0, zlid=th["v_zlid"])
-    finally:
-        bar.close()
-    return ok, th
