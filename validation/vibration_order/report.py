@@ -79,7 +79,6 @@ def main(argv=None):
                  f"{float(lam):g}) | most vibrated, Pearson r of map bins: " + "; ".join(
                      f"{g}: (S6, k_zz) {rk[g]:+.2f}, (S6, theta) {rt[g]:+.2f}" for g in geoms)
                  + f" | {verdict(pos and trend, pos or any(rk[g] > 0 for g in geoms))} |")
-    qs = [c for c in corr if c["lambda_target"] == "10.0"]
     L.append("| Q_flow shows no local structural pattern | see fig9 maps (visual); not quantified here | not tested |")
     for lam in ("1000.0", "10.0"):
         lines = []
@@ -89,7 +88,6 @@ def main(argv=None):
                 lines.append(f"{lab}: phi {f(sel[0], 'phi'):.3f}-{f(sel[-1], 'phi'):.3f}, keff/k_g "
                              f"{f(sel[0], 'keff_over_kg'):.2f}-{f(sel[-1], 'keff_over_kg'):.2f}")
         L.append(f"| Fig 12 filler media, lambda = {float(lam):g} | " + "; ".join(lines) + " | see fig12 |")
-    del qs
     L += ["", "Figures: " + ", ".join(f"`{p.name}`" for p in sorted(HERE.glob(f"fig*_{a.tag}.png"))), ""]
     atomic_write_text(HERE / f"results_{a.tag}.md", "\n".join(L), overwrite=a.overwrite)
     print("\n".join(L))
