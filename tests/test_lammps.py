@@ -23,6 +23,7 @@ import netheat as nh
 from netheat.lammps import (Lammps, LammpsError, compress, contact_radius_scale, hertz_contact_radius, inputs_dir,
                             pour, reduced_modulus, time_step, vibrate)
 from netheat.lammps import protocols as P
+from netheat.lammps.protocols import FORCE_TOL
 from netheat.lammps.cli import add_commands
 
 D = 2.3e-3
@@ -186,6 +187,65 @@ def test_killed_and_resumed_vibration_matches_an_uninterrupted_run(poured, tmp_p
     assert res.measured["bottom_force"] + res.measured["side_force"] == pytest.approx(res.measured["weight"],
                                                                                       rel=0.01)
     assert not Path(str(out) + ".ckpt").exists()  # cleaned after success
+
+
+_CHILD_COMPRESS = """
+import sys
+from netheat.lammps import compress
+compress(sys.argv[1], pressure=1e6, out=sys.argv[2], checkpoint_seconds=0, progress=False)
+"""
+
+
+def _thermo_after_last_restart(log: Path, column: str) -> np.ndarray:
+    """Values of one thermo column in the part of a LAMMPS log written after its last read_restart."""
+    lines = log.read_text().splitlines()
+    start = max(i for i, ln in enumerate(lines) if ln.startswith("read_restart"))
+    vals, cols = [], None
+    for ln in lines[start:]:
+        parts = ln.split()
+        if parts[:2] == ["Step", "Time"]:
+            cols = parts
+        elif cols and len(parts) == len(cols) and parts[0].isdigit():
+            vals.append(float(parts[cols.index(column)]))
+        elif parts[:1] == ["Loop"]:
+            cols = None
+    return np.array(vals)
+
+
+def test_killed_and_resumed_compression_continues_without_a_kick(poured, pressed, tmp_path):
+    """Kill a compression once the lid presses the bed, resume it: the lid force stays bounded and the end state
+    is the uninterrupted run's. (A lid region redefined at the checkpointed height moved, for LAMMPS, by its
+    whole travel in one step: on this bed -900 N against a 1.1 N target and a bed 1.2 % lower.)"""
+    pk0 = nh.read_packing(poured[0])
+    top = float(np.max(pk0.positions[:, 2] + pk0.radii))
+    out = tmp_path / "killed.dump"
+    state = Path(str(out) + ".ckpt") / "state.json"
+    child = subprocess.Popen([sys.executable, "-c", _CHILD_COMPRESS, str(poured[0]), str(out)])
+    killed_at = None
+    t0 = time.time()
+    while child.poll() is None and time.time() - t0 < 120:
+        if state.exists():
+            try:
+                zlid = json.loads(state.read_text()).get("zlid", np.inf)
+            except json.JSONDecodeError:
+                zlid = np.inf
+            if zlid < top - 0.45 * D:  # the lid is in the bed and loads it (it stops ~0.5 d lower)
+                child.send_signal(signal.SIGKILL)
+                killed_at = zlid
+                break
+        time.sleep(0.01)
+    child.wait()
+    assert killed_at is not None, "the child finished before it could be killed"
+    assert not out.exists()
+    res = compress(poured[0], pressure=1e6, out=out, resume=True, progress=False)
+    assert res.resumed and res.settled
+    target = res.measured["target_force"] * res.packing.metadata["force_scale"]  # simulated units, as logged
+    flid = _thermo_after_last_restart(Path(str(out) + ".lammps.log"), "v_Flid")
+    assert flid.size > 3 and np.max(np.abs(flid)) < 1.5 * target
+    assert res.measured["stress_error"] == pytest.approx(0.0, abs=FORCE_TOL)
+    ref = pressed.measured
+    assert res.measured["bed_height"] == pytest.approx(ref["bed_height"], rel=0.01)
+    assert res.measured["packing_fraction_bulk"] == pytest.approx(ref["packing_fraction_bulk"], rel=0.01)
 
 
 # ---------------------------------------------------------------------------------------------------- Hertz

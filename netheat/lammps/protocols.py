@@ -905,13 +905,15 @@ def compress(packing, *, pressure=1e6, out=None, solid=None, modulus=None, overw
     sess = _Session("compress", out, params, resume, overwrite, checkpoint_seconds, progress)
     ok = False
     try:
+        # The lid region's origin is the same on a fresh start and on a resume (see compress.in).
+        zlid0 = float(np.max(pk.positions[:, 2] + pk.radii)) + 0.25 * dmax
         if sess.resumed:
             ids = np.load(sess.dir / "ids.npy")
             data = None
-            zlid0 = float(sess.state["zlid"])
+            zlid_now = float(sess.state["zlid"])
         else:
             data, ids = _start_data(sess, pk, cont, shift, zbot, model, 2.0 * dmax)
-            zlid0 = float(np.max(pk.positions[:, 2] + pk.radii)) + 0.25 * dmax
+            zlid_now = zlid0
         # Under similarity gravity is s g: a grain thrown up when the (vibrated) bed's overlaps relax at the new
         # stiffness would fly ~1/s times higher (0.3 m measured at s = 0.01) and the lid would chase it. A
         # viscous drag with a relaxation time of 20 ms damps such flights; it does not move a static state.
@@ -919,13 +921,14 @@ def compress(packing, *, pressure=1e6, out=None, solid=None, modulus=None, overw
         drag = m_mean / 0.02 if similarity else 0.0
         variables = {**model.lammps_vars(), **cont.lammps_vars(), "dt": dt, "skin": 0.1 * dmax, "g": GRAVITY * s,
                      "zbot": zbot, "thermo_n": chunk, "pressure": P_sim, "area": cont.area, "zlid0": zlid0,
+                     "zlid_now": zlid_now,
                      "v_lid": v_lid, "drag": drag}
         lmp = sess.start("compress.in", variables, data)
         s_first = lmp.step
         step0 = sess.state["step0"] if sess.resumed else lmp.step
         g0 = lmp.gather()
         scale = F * 2.0 * float(np.mean(g0.radii))
-        gap = zlid0 - float(np.max(g0.positions[:, 2] + g0.radii))
+        gap = zlid_now - float(np.max(g0.positions[:, 2] + g0.radii))
         t_min = max(gap, 0.0) / v_lid + 0.05
 
         def on_target(th):
