@@ -17,6 +17,12 @@ def load_study():
     return mod
 
 
+def test_bad_jobs_refused_before_any_work(tmp_path):
+    with pytest.raises(SystemExit, match="--jobs"):
+        load_study().main(["--jobs", "0", "--workdir", str(tmp_path / "runs"), "--out", str(tmp_path / "out")])
+    assert not (tmp_path / "runs").exists()
+
+
 def test_reduced_study_runs_end_to_end_and_resumes(tmp_path):
     study = load_study()
     args = ["--scale", "0.02", "--geometries", "D40", "--workdir", str(tmp_path / "runs"), "--out",
@@ -40,10 +46,21 @@ def test_reduced_study_runs_end_to_end_and_resumes(tmp_path):
                          key=lambda r: float(r["radius_scale"]))
             k = [float(r["keff"]) for r in sel]
             assert len(k) >= 5 and all(b > a for a, b in zip(k, k[1:]))  # denser filler conducts better
+    corr = list(csv.DictReader(open(out / "correlations_smoke.csv")))
+    assert len(corr) == 2 * len(rows)  # lambda ~ 1000 and ~ 10 per sample
+    for c in corr:
+        for key in ("r_map_S6_Q", "r_grain_S6_Q", "r_grain_phiV_Q", "r_grain_S6_kzz"):
+            assert -1.0 <= float(c[key]) <= 1.0
+        # A grain passes at most the whole heat: in a two-terminal network heat flows down the temperature
+        # and crosses any grain at most once (M31).
+        assert 0.0 < float(c["Q_flow_mean_over_Q_total"]) < 1.0
     assert json.loads((out / "summary_smoke.json").read_text())["claims"]["rise_first_to_last"]
     # A second run reuses every stage (no LAMMPS) and refuses to overwrite the outputs unless asked.
     with pytest.raises(SystemExit, match="exists"):
         study.main(args)
     again = study.main(args + ["--overwrite"])
     assert not [k for k in again["timings_s"] if k.endswith(("_pour", "_vibrate")) or "_compress_" in k]
+    # ... and still reports the LAMMPS stages' wall times as they were measured when they ran.
+    ran = {k: v for k, v in summary["timings_s"].items() if k.endswith(("_pour", "_vibrate")) or "_compress_" in k}
+    assert len(ran) == 2 + 6 and again["stage_wall_times_s"] == ran
     assert summary["scale"] == 0.02

@@ -73,13 +73,36 @@ def main(argv=None):
                       key=lambda c: int(c["period"])) for g in geoms}
         rk = {g: f(sel[g], "r_map_S6_kzz") for g in geoms}
         rt = {g: f(sel[g], "r_map_S6_theta") for g in geoms}
-        pos = all(rk[g] > 0 for g in geoms) and all(rt[g] < 0 for g in geoms)
+        right = sum(rk[g] > 0 for g in geoms) + sum(rt[g] < 0 for g in geoms)  # signs as the paper has them
+        pos = right == 2 * len(geoms)
         trend = len(geoms) > 1 and all(rk[b] >= rk[a] for a, b in zip(geoms, geoms[1:]))
         L.append(f"| k_zz correlates positively with S6, theta_z negatively, stronger from D30 to D50 (lambda ~ "
                  f"{float(lam):g}) | most vibrated, Pearson r of map bins: " + "; ".join(
                      f"{g}: (S6, k_zz) {rk[g]:+.2f}, (S6, theta) {rt[g]:+.2f}" for g in geoms)
-                 + f" | {verdict(pos and trend, pos or any(rk[g] > 0 for g in geoms))} |")
-    L.append("| Q_flow shows no local structural pattern | see fig9 maps (visual); not quantified here | not tested |")
+                 + f"; {right} of {2 * len(geoms)} signs as in the paper"
+                 + f" | {verdict(pos and trend, pos or right > len(geoms))} |")
+    # "Q_flow does not show any observable trend that can be correlated to structural patterns, and only
+    # exhibits a globally increasing trend along with the enhancement of overall S6" (Sec. 4.3). Tested as:
+    # |r(S6, Q_flow)| of the map bins below 0.3 and below |r(S6, k_zz)| (the pattern the paper does see) in the
+    # most vibrated sample of every geometry, and mean Q_flow rising from the least to the most vibrated sample.
+    for lam in ("1000.0", "10.0"):
+        by_g = {g: sorted((c for c in corr if c["geometry"] == g and c["lambda_target"] == lam),
+                          key=lambda c: int(c["period"])) for g in geoms}
+        if not all(by_g.values()) or "r_map_S6_Q" not in by_g[geoms[0]][0]:
+            L.append(f"| Q_flow shows no local structural pattern (lambda ~ {float(lam):g}) | not computed in this "
+                     "run | not tested |")
+            continue
+        rq = {g: f(by_g[g][-1], "r_map_S6_Q") for g in geoms}
+        rk = {g: f(by_g[g][-1], "r_map_S6_kzz") for g in geoms}
+        gq = {g: f(by_g[g][-1], "r_grain_S6_Q") for g in geoms}
+        qm = {g: (f(by_g[g][0], "Q_flow_mean_W"), f(by_g[g][-1], "Q_flow_mean_W")) for g in geoms}
+        local = [abs(rq[g]) < 0.3 and abs(rq[g]) < abs(rk[g]) for g in geoms]
+        glob = [qm[g][1] > qm[g][0] for g in geoms]
+        L.append(f"| Q_flow shows no local structural pattern, only a global rise with S6 (lambda ~ {float(lam):g}) | "
+                 "most vibrated, Pearson r of map bins (per grain): " + "; ".join(
+                     f"{g}: (S6, Q) {rq[g]:+.2f} ({gq[g]:+.2f}) against (S6, k_zz) {rk[g]:+.2f}, mean Q "
+                     f"{qm[g][0] * 1e3:.3g} -> {qm[g][1] * 1e3:.3g} mW" for g in geoms)
+                 + f" | {verdict(all(local) and all(glob), any(local) or any(glob))} |")
     for lam in ("1000.0", "10.0"):
         lines = []
         for lab in ("least vibrated", "most vibrated"):
@@ -87,7 +110,29 @@ def main(argv=None):
             if sel:
                 lines.append(f"{lab}: phi {f(sel[0], 'phi'):.3f}-{f(sel[-1], 'phi'):.3f}, keff/k_g "
                              f"{f(sel[0], 'keff_over_kg'):.2f}-{f(sel[-1], 'keff_over_kg'):.2f}")
-        L.append(f"| Fig 12 filler media, lambda = {float(lam):g} | " + "; ".join(lines) + " | see fig12 |")
+        # The paper (Sec. 4.3, Fig 12 left): at lambda = 1000 the ordered packing's keff plunges more sharply as
+        # the contacts are lost and is the higher one at the dense end. Tested as the steepest d ln keff / d phi
+        # and keff at the largest common radius scale.
+        steep, top = {}, {}
+        for lab in ("least vibrated", "most vibrated"):
+            sel = sorted((r for r in fill if r["sample"] == lab and r["lambda"] == lam), key=lambda r: f(r, "phi"))
+            if len(sel) >= 2:
+                x = np.array([f(r, "phi") for r in sel])
+                y = np.log([f(r, "keff") for r in sel])
+                steep[lab] = float(np.max(np.diff(y) / np.diff(x)))
+                top[lab] = sel[-1]
+        if len(steep) == 2 and float(lam) == 1000.0:
+            sharper = steep["most vibrated"] > steep["least vibrated"]
+            same = top["most vibrated"]["radius_scale"] == top["least vibrated"]["radius_scale"]
+            higher = same and f(top["most vibrated"], "keff") > f(top["least vibrated"], "keff")
+            L.append(f"| Fig 12, lambda = 1000: the ordered packing's keff plunges more sharply and is higher at the "
+                     f"dense end | " + "; ".join(lines) + "; steepest d ln keff/d phi: least vibrated "
+                     f"{steep['least vibrated']:.0f}, most vibrated {steep['most vibrated']:.0f}; keff/k_g at radius "
+                     f"scale {top['most vibrated']['radius_scale']}: least {f(top['least vibrated'], 'keff_over_kg'):.2f}, "
+                     f"most {f(top['most vibrated'], 'keff_over_kg'):.2f} | {verdict(sharper and higher, sharper or higher)} |")
+        else:
+            L.append(f"| Fig 12 filler media, lambda = {float(lam):g} (paper: depends on the geometry) | "
+                     + "; ".join(lines) + " | see fig12 |")
     L += ["", "Figures: " + ", ".join(f"`{p.name}`" for p in sorted(HERE.glob(f"fig*_{a.tag}.png"))), ""]
     atomic_write_text(HERE / f"results_{a.tag}.md", "\n".join(L), overwrite=a.overwrite)
     print("\n".join(L))

@@ -65,9 +65,38 @@ def snapshot_periods(periods: int) -> list[int]:
     return ks
 
 
-def make_samples(geom: str, scale: float, work: Path, timings: dict, seed: int) -> list[tuple[int, Path]]:
+class StageTimes(dict):
+    """Wall times [s] of the LAMMPS stages, kept in ``WORK/stage_times.json`` so that a rerun that reuses a
+    stage still reports what it took when it ran (a resumed stage: the time of the call that finished it)."""
+
+    def __init__(self, work: Path, seed: dict | None = None):
+        self.path = work / "stage_times.json"
+        old = json.loads(self.path.read_text()) if self.path.exists() else {}
+        lammps = {k: v for k, v in (seed or {}).items() if k.endswith(("_pour", "_vibrate")) or "_compress_" in k}
+        super().__init__({**lammps, **old})
+        if not self.path.exists() and self:
+            self._save()
+
+    def _save(self):
+        atomic_write_text(self.path, json.dumps(dict(self), indent=1) + "\n", overwrite=True)
+
+    def __setitem__(self, key, seconds):
+        super().__setitem__(key, float(seconds))
+        self._save()
+
+
+def _compress_one(src: str, dst: str) -> float:
+    """Press one sample to PRESS (resuming its checkpoint if there is one); returns the wall time [s]."""
+    from netheat.lammps import compress
+    t = time.perf_counter()
+    compress(src, pressure=PRESS, solid=SOLID, out=dst, resume=Path(dst + ".ckpt").exists(), progress=False)
+    return time.perf_counter() - t
+
+
+def make_samples(geom: str, scale: float, work: Path, timings: dict, seed: int,
+                 jobs: int = 1, stages: dict | None = None) -> list[tuple[int, Path]]:
     """Pour, vibrate with snapshots, compress each: returns [(period, compressed packing path)]."""
-    from netheat.lammps import compress, pour, vibrate
+    from netheat.lammps import pour, vibrate
     D, _H = GEOMETRIES[geom]
     n = max(50, int(round(N_GRAINS * scale)))
     periods = max(4, int(round(PERIODS * scale)))
@@ -81,6 +110,8 @@ def make_samples(geom: str, scale: float, work: Path, timings: dict, seed: int) 
         pour(n, DIAMETER, cylinder=R, solid=SOLID, seed=seed, out=poured, resume=Path(str(poured) + ".ckpt").exists(),
              progress=False)
         timings[f"{geom}_pour"] = time.perf_counter() - t
+        if stages is not None:
+            stages[f"{geom}_pour"] = timings[f"{geom}_pour"]
     from netheat.lammps.protocols import _snapshot_path
     snaps = {k: _snapshot_path(vib, k, periods) for k in ks}
     if not all(p.exists() for p in snaps.values()) or not vib.exists():
@@ -89,16 +120,31 @@ def make_samples(geom: str, scale: float, work: Path, timings: dict, seed: int) 
         vibrate(poured, frequency=FREQ, amplitude=AMPL, periods=periods, snapshots=ks, out=vib,
                 resume=Path(str(vib) + ".ckpt").exists(), progress=False)
         timings[f"{geom}_vibrate"] = time.perf_counter() - t
-    out = []
-    for k, src in [(0, poured)] + sorted(snaps.items()):
-        dst = work / f"{geom}_c{k:04d}.dump"
-        if not dst.exists():
-            t = time.perf_counter()
-            log(f"{geom}: compress period {k} to {PRESS:g} Pa")
-            compress(src, pressure=PRESS, solid=SOLID, out=dst, resume=Path(str(dst) + ".ckpt").exists(),
-                     progress=False)
-            timings[f"{geom}_compress_{k}"] = time.perf_counter() - t
-        out.append((k, dst))
+        if stages is not None:
+            stages[f"{geom}_vibrate"] = timings[f"{geom}_vibrate"]
+    todo = [(k, src, work / f"{geom}_c{k:04d}.dump") for k, src in [(0, poured)] + sorted(snaps.items())]
+    pending = [(k, src, dst) for k, src, dst in todo if not dst.exists()]
+    if pending:
+        log(f"{geom}: compress periods {[k for k, _, _ in pending]} to {PRESS:g} Pa, {jobs} at a time")
+
+    def record(k, sec):
+        timings[f"{geom}_compress_{k}"] = sec
+        if stages is not None:
+            stages[f"{geom}_compress_{k}"] = sec
+        log(f"{geom}: compressed period {k} in {sec:.0f} s")
+
+    if jobs > 1 and len(pending) > 1:
+        # One LAMMPS per process (spawned: LAMMPS and MPI must not be forked), each on one core.
+        import multiprocessing as mp
+        from concurrent.futures import ProcessPoolExecutor, as_completed
+        with ProcessPoolExecutor(max_workers=jobs, mp_context=mp.get_context("spawn")) as ex:
+            futs = {ex.submit(_compress_one, str(src), str(dst)): k for k, src, dst in pending}
+            for f in as_completed(futs):
+                record(futs[f], f.result())
+    else:
+        for k, src, dst in pending:
+            record(k, _compress_one(str(src), str(dst)))
+    out = [(k, dst) for k, _, dst in todo]
     return out
 
 
@@ -156,13 +202,20 @@ def analyse(geom, k, path, maps_out: dict):
             mth = nh.plot.packing_map(pk, np.degrees(tr["theta_z"]), mask=inner)
             mphi = nh.plot.packing_map(pk, st.phi_V, mask=inner)
             mq = nh.plot.packing_map(pk, tr["Q_flow"], mask=inner)
+            # Q_flow pairs test the paper's "Q_flow shows no local structural pattern" (Sec. 4.3).
             pairs = {"S6_kzz": nh.plot.map_pairs(mS6, mkzz), "S6_theta": nh.plot.map_pairs(mS6, mth),
-                     "phiV_kzz": nh.plot.map_pairs(mphi, mkzz)}
+                     "phiV_kzz": nh.plot.map_pairs(mphi, mkzz), "S6_Q": nh.plot.map_pairs(mS6, mq),
+                     "phiV_Q": nh.plot.map_pairs(mphi, mq)}
             grains = {"S6_kzz": (st.S6[inner], tr["k_zz_over_ks"][inner]),
                       "S6_theta": (st.S6[inner], tr["theta_z"][inner]),
-                      "phiV_kzz": (st.phi_V[inner], tr["k_zz_over_ks"][inner])}
+                      "phiV_kzz": (st.phi_V[inner], tr["k_zz_over_ks"][inner]),
+                      "S6_Q": (st.S6[inner], tr["Q_flow"][inner]),
+                      "phiV_Q": (st.phi_V[inner], tr["Q_flow"][inner])}
             entry = {"geometry": geom, "period": k, "lambda_target": lam_t, "pressure_Pa": p,
-                     "keff": res.keff_gradient}
+                     "keff": res.keff_gradient, "kzz_over_ks_mean": float(np.mean(tr["k_zz_over_ks"][inner])),
+                     "theta_z_mean_deg": float(np.degrees(np.mean(tr["theta_z"][inner]))),
+                     "Q_flow_mean_W": float(np.mean(tr["Q_flow"][inner])),
+                     "Q_flow_mean_over_Q_total": float(np.mean(tr["Q_flow"][inner]) / res.heat_inflow)}
             for name, (x, y) in pairs.items():
                 entry[f"r_map_{name}"] = nh.plot.pearson(x, y)
                 entry[f"r_grain_{name}"] = nh.plot.pearson(*grains[name])
@@ -334,7 +387,10 @@ def main(argv=None):
     ap.add_argument("--tag", default=None, help="suffix of the output files (default: full or scaleS)")
     ap.add_argument("--seed", type=int, default=40)
     ap.add_argument("--overwrite", action="store_true")
+    ap.add_argument("--jobs", type=int, default=1, help="compress this many samples at once (one core each)")
     a = ap.parse_args(argv)
+    if a.jobs < 1:
+        raise SystemExit("--jobs must be >= 1")
     if not 0 < a.scale <= 1:
         raise SystemExit("--scale must lie in (0, 1]")
     geoms = [g.strip() for g in a.geometries.split(",")]
@@ -353,9 +409,11 @@ def main(argv=None):
                              "pass --overwrite or another --tag")
     t0 = time.perf_counter()
     timings = {}
+    prev = out / f"summary_{tag}.json"
+    stages = StageTimes(work, json.loads(prev.read_text()).get("timings_s") if prev.exists() else None)
     samples, corr, maps, fill = [], [], {}, []
     for g in geoms:
-        made = make_samples(g, a.scale, work, timings, a.seed)
+        made = make_samples(g, a.scale, work, timings, a.seed, a.jobs, stages)
         t = time.perf_counter()
         pks = {}
         for k, path in made:
@@ -376,6 +434,7 @@ def main(argv=None):
     figures(samples, corr, fill, maps, out, tag, a.overwrite)
     summary = {"tag": tag, "scale": a.scale, "geometries": geoms, "claims": claims(samples, corr, fill),
                "timings_s": timings, "total_s": time.perf_counter() - t0,
+               "stage_wall_times_s": {k: v for k, v in stages.items() if k.split("_")[0] in geoms},
                "command": "python validation/vibration_order/study.py " + " ".join(argv or sys.argv[1:])}
     atomic_write_text(out / f"summary_{tag}.json", json.dumps(summary, indent=1, default=float) + "\n",
                       overwrite=a.overwrite)
