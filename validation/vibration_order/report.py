@@ -37,7 +37,9 @@ def main(argv=None):
     geoms = [g for g in ("D30", "D40", "D50") if any(r["geometry"] == g for r in samples)]
     f = lambda r, k: float(r[k])  # noqa: E731
     L = [f"# Vibration-induced order and keff: results `{a.tag}`", "",
-         f"Command: `{summ['command']}`; total {summ['total_s']:.0f} s. Stage wall times [s]: "
+         f"Command: `{summ['command']}`; total {summ['total_s']:.0f} s. LAMMPS stage wall times [s] (as measured "
+         "when each stage ran): " + (", ".join(f"{k} {v:.0f}" for k, v in summ.get("stage_wall_times_s", {}).items())
+                                     or "none recorded") + ". This run's stages [s]: "
          + ", ".join(f"{k} {v:.0f}" for k, v in summ["timings_s"].items()) + ".", "",
          "## Samples", "", "| geometry | periods | grains | mean S6 | mean phi_V | global phi | keff 10 Pa | keff 1e2 | "
          "keff 1e3 | keff 1e4 | keff 1e5 Pa |", "|---|---|---|---|---|---|---|---|---|---|---|"]
