@@ -66,9 +66,12 @@ def main(argv=None):
         hi, lo = sl.get("10", {}), sl.get("100000", {})
         dens_hi = hi and abs(hi["beta_phi"]) > abs(hi["beta_S6"])
         ord_lo = lo and abs(lo["beta_S6"]) > abs(lo["beta_phi"])
+        r_ps = float(np.corrcoef([f(r, "phi_global") for r in samples], [f(r, "S6_mean") for r in samples])[0, 1])
         L.append("| densification dominates at large lambda (10 Pa), order at small lambda (1e5 Pa) | "
                  "standardised slopes of log keff on (global phi, S6), all samples: "
-                 + "; ".join(f"{p} Pa: phi {v['beta_phi']:+.3f}, S6 {v['beta_S6']:+.3f}" for p, v in sl.items())
+                 + "; ".join(f"{p} Pa: phi {v['beta_phi']:+.3f}, S6 {v['beta_S6']:+.3f} (ratio S6/phi "
+                             f"{v['beta_S6'] / v['beta_phi']:.2f})" for p, v in sl.items())
+                 + f"; r(global phi, S6) = {r_ps:.2f} over the {len(samples)} samples"
                  + f" | {verdict(bool(dens_hi and ord_lo), bool(dens_hi or ord_lo))} |")
     for lam in ("1000.0", "10.0"):
         sel = {g: max((c for c in corr if c["geometry"] == g and c["lambda_target"] == lam),
@@ -82,7 +85,9 @@ def main(argv=None):
                  f"{float(lam):g}) | most vibrated, Pearson r of map bins: " + "; ".join(
                      f"{g}: (S6, k_zz) {rk[g]:+.2f}, (S6, theta) {rt[g]:+.2f}" for g in geoms)
                  + f"; {right} of {2 * len(geoms)} signs as in the paper"
-                 + f" | {verdict(pos and trend, pos or right > len(geoms))} |")
+                 + (f" | {verdict(pos and trend, pos or right > len(geoms))} |" if len(geoms) > 1 else
+                    f" | signs {'reproduced' if pos else 'not reproduced'}; D30 -> D50 trend not tested (one "
+                    "geometry) |"))
     # "Q_flow does not show any observable trend that can be correlated to structural patterns, and only
     # exhibits a globally increasing trend along with the enhancement of overall S6" (Sec. 4.3). Tested as:
     # |r(S6, Q_flow)| of the map bins below 0.3 and below |r(S6, k_zz)| (the pattern the paper does see) in the
