@@ -25,8 +25,9 @@ def test_bad_jobs_refused_before_any_work(tmp_path):
 
 def test_reduced_study_runs_end_to_end_and_resumes(tmp_path):
     study = load_study()
+    # --jobs 2: the six compressions run in two spawned processes (the path the full-scale study takes).
     args = ["--scale", "0.02", "--geometries", "D40", "--workdir", str(tmp_path / "runs"), "--out",
-            str(tmp_path / "out"), "--tag", "smoke"]
+            str(tmp_path / "out"), "--tag", "smoke", "--jobs", "2"]
     summary = study.main(args)
     out = tmp_path / "out"
     for name in ("samples", "correlations", "filler"):

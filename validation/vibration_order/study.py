@@ -85,18 +85,10 @@ class StageTimes(dict):
         self._save()
 
 
-def _compress_one(src: str, dst: str) -> float:
-    """Press one sample to PRESS (resuming its checkpoint if there is one); returns the wall time [s]."""
-    from netheat.lammps import compress
-    t = time.perf_counter()
-    compress(src, pressure=PRESS, solid=SOLID, out=dst, resume=Path(dst + ".ckpt").exists(), progress=False)
-    return time.perf_counter() - t
-
-
 def make_samples(geom: str, scale: float, work: Path, timings: dict, seed: int,
                  jobs: int = 1, stages: dict | None = None) -> list[tuple[int, Path]]:
     """Pour, vibrate with snapshots, compress each: returns [(period, compressed packing path)]."""
-    from netheat.lammps import pour, vibrate
+    from netheat.lammps import compress, pour, vibrate
     D, _H = GEOMETRIES[geom]
     n = max(50, int(round(N_GRAINS * scale)))
     periods = max(4, int(round(PERIODS * scale)))
@@ -133,17 +125,22 @@ def make_samples(geom: str, scale: float, work: Path, timings: dict, seed: int,
             stages[f"{geom}_compress_{k}"] = sec
         log(f"{geom}: compressed period {k} in {sec:.0f} s")
 
+    def press(dst):  # resumes a sample's checkpoint if there is one
+        return dict(pressure=PRESS, solid=SOLID, out=str(dst), resume=Path(str(dst) + ".ckpt").exists(),
+                    progress=False)
+
     if jobs > 1 and len(pending) > 1:
-        # One LAMMPS per process (spawned: LAMMPS and MPI must not be forked), each on one core.
+        # One LAMMPS per process (spawned: LAMMPS and MPI must not be forked), each on one core. The workers
+        # run netheat.lammps.compress itself, so this works however this script was imported.
         import multiprocessing as mp
         from concurrent.futures import ProcessPoolExecutor, as_completed
         with ProcessPoolExecutor(max_workers=jobs, mp_context=mp.get_context("spawn")) as ex:
-            futs = {ex.submit(_compress_one, str(src), str(dst)): k for k, src, dst in pending}
+            futs = {ex.submit(compress, str(src), **press(dst)): k for k, src, dst in pending}
             for f in as_completed(futs):
-                record(futs[f], f.result())
+                record(futs[f], f.result().seconds)
     else:
         for k, src, dst in pending:
-            record(k, _compress_one(str(src), str(dst)))
+            record(k, compress(str(src), **press(dst)).seconds)
     out = [(k, dst) for k, _, dst in todo]
     return out
 
