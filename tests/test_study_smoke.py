@@ -60,8 +60,8 @@ def test_reduced_study_runs_end_to_end_and_resumes(tmp_path):
     with pytest.raises(SystemExit, match="exists"):
         study.main(args)
     again = study.main(args + ["--overwrite"])
-    assert not [k for k in again["timings_s"] if k.endswith(("_pour", "_vibrate")) or "_compress_" in k]
+    assert not [k for k in again["timings_s"] if study.is_lammps_stage(k)]
     # ... and still reports the LAMMPS stages' wall times as they were measured when they ran.
-    ran = {k: v for k, v in summary["timings_s"].items() if k.endswith(("_pour", "_vibrate")) or "_compress_" in k}
+    ran = {k: v for k, v in summary["timings_s"].items() if study.is_lammps_stage(k)}
     assert len(ran) == 2 + 6 and again["stage_wall_times_s"] == ran
     assert summary["scale"] == 0.02

@@ -111,18 +111,15 @@ def main(argv=None):
                      f"{qm[g][0] * 1e3:.3g} -> {qm[g][1] * 1e3:.3g} mW" for g in geoms)
                  + f" | {verdict(all(local) and all(glob), any(local) or any(glob))} |")
     for lam in ("1000.0", "10.0"):
-        lines = []
+        # The paper (Sec. 4.3, Fig 12 left): at lambda = 1000 the ordered packing's keff plunges more sharply as
+        # the contacts are lost and is the higher one at the dense end. Tested as the steepest d ln keff / d phi
+        # and keff at the largest common radius scale.
+        lines, steep, top = [], {}, {}
         for lab in ("least vibrated", "most vibrated"):
             sel = sorted((r for r in fill if r["sample"] == lab and r["lambda"] == lam), key=lambda r: f(r, "phi"))
             if sel:
                 lines.append(f"{lab}: phi {f(sel[0], 'phi'):.3f}-{f(sel[-1], 'phi'):.3f}, keff/k_g "
                              f"{f(sel[0], 'keff_over_kg'):.2f}-{f(sel[-1], 'keff_over_kg'):.2f}")
-        # The paper (Sec. 4.3, Fig 12 left): at lambda = 1000 the ordered packing's keff plunges more sharply as
-        # the contacts are lost and is the higher one at the dense end. Tested as the steepest d ln keff / d phi
-        # and keff at the largest common radius scale.
-        steep, top = {}, {}
-        for lab in ("least vibrated", "most vibrated"):
-            sel = sorted((r for r in fill if r["sample"] == lab and r["lambda"] == lam), key=lambda r: f(r, "phi"))
             if len(sel) >= 2:
                 x = np.array([f(r, "phi") for r in sel])
                 y = np.log([f(r, "keff") for r in sel])

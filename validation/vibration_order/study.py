@@ -65,6 +65,11 @@ def snapshot_periods(periods: int) -> list[int]:
     return ks
 
 
+def is_lammps_stage(key: str) -> bool:
+    """Whether a timing key names a LAMMPS stage (pour, vibrate, compress) rather than the analysis."""
+    return key.endswith(("_pour", "_vibrate")) or "_compress_" in key
+
+
 class StageTimes(dict):
     """Wall times [s] of the LAMMPS stages, kept in ``WORK/stage_times.json`` so that a rerun that reuses a
     stage still reports what it took when it ran (a resumed stage: the time of the call that finished it)."""
@@ -72,7 +77,7 @@ class StageTimes(dict):
     def __init__(self, work: Path, seed: dict | None = None):
         self.path = work / "stage_times.json"
         old = json.loads(self.path.read_text()) if self.path.exists() else {}
-        lammps = {k: v for k, v in (seed or {}).items() if k.endswith(("_pour", "_vibrate")) or "_compress_" in k}
+        lammps = {k: v for k, v in (seed or {}).items() if is_lammps_stage(k)}
         super().__init__({**lammps, **old})
         if not self.path.exists() and self:
             self._save()
