@@ -1,8 +1,9 @@
 """From a packing to keff: the one-call pipeline and what is read off the solution.
 
 keff by inflow [2-16] (M25) and by fitted gradient [2-17] (M26), per-grain heat flow Q_flow (M31) and the
-first moment of each grain's heat inflow, sum_c x_c Q_c^in, from which the grain conductivity vector k_z
-(M28)-(M29) and its anisotropy theta_z (M30) follow once Voronoi volumes are known.
+first moment of each grain's heat inflow, sum_c x_c Q_c^in, from which the grain conductivity vector k_a
+(M28)-(M29) and its anisotropy theta_a (M30) follow once Voronoi volumes are known. The paper writes them for
+heat along z (k_z, theta_z); here a is the heat axis of the solve, whichever it is.
 """
 
 from __future__ import annotations
@@ -16,12 +17,15 @@ from .conductance import ContactModel, Conductances, conductances
 from .errors import InputError, SolverError
 from .materials import Gas, Solid
 from .network import Network, assemble
-from .packing import Packing
+from .packing import Packing, axis_index
 from .solve import SolveStats, solve_linear
 from .units import HOT, COLD, Units, find_units
 
 #: metadata keys through which a packing made at a softened modulus records it (see netheat.lammps).
 SIM_MODULUS_KEYS = ("E_sim", "nu_sim")
+
+#: Smallest wall temperature difference, relative to the gas temperature (float64 resolution of T -+ dT/2).
+DELTA_T_MIN = 1e-6
 
 
 def hertz_radius_scale(packing: Packing, solid: Solid) -> float:
@@ -115,9 +119,10 @@ class KeffResult:
 
     # ----------------------------------------------------------------- grain scale
     def grain_conductivity(self, voronoi_volume) -> np.ndarray:
-        """(M28)-(M29) k_z = n_i sum_c x_c Q_c^in / G per grain, (N, 3) [W/m/K], n_i = 1/V_Voronoi,i.
+        """(M28)-(M29) k_a = n_i sum_c x_c Q_c^in / G per grain, (N, 3) [W/m/K], n_i = 1/V_Voronoi,i.
 
-        G is the fitted gradient along the heat axis with its sign (hot wall up), so k_zz > 0 on average.
+        G is the fitted gradient along the heat axis a (``self.axis``) with its sign (hot wall up), so the
+        component along a, k_aa, is positive on average. The three components are in the packing's x, y, z.
         """
         V = np.asarray(voronoi_volume, dtype=np.float64)
         if V.shape != (self.packing.n_grains,):
@@ -126,24 +131,48 @@ class KeffResult:
         return self.heat_moment / (V[:, None] * self.gradient)
 
     def grain_transport(self, structure=None) -> dict:
-        """Per-grain transport (paper Sec. 4): ``k_z`` (N, 3) [W/m/K] (M28)-(M29) with n_i from the Voronoi
-        volumes of ``structure`` (computed with :func:`netheat.structure` if not given), ``k_zz_over_ks``,
-        ``theta_z`` [rad] (M30) and ``Q_flow`` [W] (M31)."""
+        """Per-grain transport (paper Sec. 4) along the heat axis a of the solve (``self.axis``).
+
+        The paper's k_z, k_zz / k_s and theta_z, for heat along a. n_i comes from the Voronoi volumes of
+        ``structure`` (computed with :func:`netheat.structure` if not given).
+
+        Returns
+        -------
+        dict with, under generic keys,
+
+        * ``k_vector`` : (N, 3) grain conductivity vector k_a [W/m/K] (M28)-(M29), components x, y, z;
+        * ``k_axis_over_ks`` : k_aa / k_s, its component along a over the solid conductivity;
+        * ``theta`` : the angle between k_a and the heat axis [rad] (M30);
+        * ``axis`` : a as ``'x'``, ``'y'`` or ``'z'``;
+        * ``Q_flow`` : heat flow through each grain [W] (M31);
+        * ``structure`` : the :class:`netheat.Structure` used;
+
+        and the same arrays under names that carry the axis letter a: ``k_{a}`` (the vector),
+        ``k_{a}{a}_over_ks`` and ``theta_{a}``; for heat along z these are ``k_z``, ``k_zz_over_ks`` and
+        ``theta_z``.
+        """
         if structure is None:
             from .structure import structure as compute_structure
             structure = compute_structure(self.packing)
         k = self.grain_conductivity(structure.voronoi_volume)
         ks = self.conductance.model.solid.at(self.conductance.model.gas.temperature).k
-        return {"k_z": k, "k_zz_over_ks": k[:, 2] / ks, "theta_z": self.anisotropy(k), "Q_flow": self.heat_flow,
-                "structure": structure}
+        a = self.axis
+        name = "xyz"[a]
+        k_over_ks = k[:, a] / ks
+        theta = self.anisotropy(k, axis=a)
+        return {"k_vector": k, "k_axis_over_ks": k_over_ks, "theta": theta, "axis": name, "Q_flow": self.heat_flow,
+                "structure": structure,
+                f"k_{name}": k, f"k_{name}{name}_over_ks": k_over_ks, f"theta_{name}": theta}
 
     @staticmethod
-    def anisotropy(k_z) -> np.ndarray:
-        """(M30) theta_z = arccos(k_zz / |k_z|) [rad] of (N, 3) grain conductivity vectors along z."""
-        k = np.asarray(k_z, dtype=np.float64)
+    def anisotropy(k, axis=2) -> np.ndarray:
+        """(M30) theta_a = arccos(k_aa / |k_a|) [rad] of (N, 3) grain conductivity vectors for heat along
+        ``axis`` (x, y, z or 0, 1, 2; default z, the paper's theta_z)."""
+        a = axis_index(axis)
+        k = np.asarray(k, dtype=np.float64)
         norm = np.linalg.norm(k, axis=1)
         with np.errstate(invalid="ignore", divide="ignore"):
-            return np.arccos(np.clip(k[:, -1] / norm, -1.0, 1.0))
+            return np.arccos(np.clip(k[:, a] / norm, -1.0, 1.0))
 
     def to_dict(self) -> dict:
         """The JSON summary (the keys DESIGN.md lists, and more)."""
@@ -295,7 +324,8 @@ def effective_conductivity(packing: Packing, solid: Solid, gas: Gas | None = Non
         and returns the simplest whose keff lies within ``auto_tolerance`` of the full one, with
         ``result.auto`` holding the choice and its measured error.
     delta_T : float
-        Wall temperature difference [K]; the walls sit at T_gas -+ delta_T/2.
+        Wall temperature difference [K]; the walls sit at T_gas -+ delta_T/2, so delta_T < 2 T_gas (the cold
+        wall above 0 K) and delta_T >= 1e-6 T_gas (:data:`DELTA_T_MIN`, enough float64 digits between them).
     solver : {'rs', 'sa', 'jacobi-cg', 'direct', 'auto'}
     tol : float
         Relative residual target.
@@ -341,6 +371,12 @@ def effective_conductivity(packing: Packing, solid: Solid, gas: Gas | None = Non
                               tol=tol, balance_tol=balance_tol, bin_width=bin_width)
     if not (np.isfinite(delta_T) and delta_T > 0):
         raise InputError(f"delta_T must be positive, got {delta_T}", field="delta_T", value=delta_T)
+    T_gas = cm.gas.temperature
+    if not DELTA_T_MIN * T_gas <= delta_T < 2.0 * T_gas:
+        # Above 2 T_gas the cold wall is below 0 K; below 1e-6 T_gas the wall temperatures T_gas -+ delta_T/2
+        # differ by too few float64 digits for the energy balance (roundoff ~ 2e-16 T_gas / delta_T).
+        raise InputError(f"delta_T = {delta_T:g} K must lie in [{DELTA_T_MIN:g} T, 2 T) for the gas temperature "
+                         f"T = {T_gas:g} K (the walls sit at T -+ delta_T/2)", field="delta_T", value=delta_T)
     if walls == "none":
         from .periodic import periodic_conductivity
         return periodic_conductivity(packing, cm, axis=axis, solver=solver, tol=tol)

@@ -1,7 +1,9 @@
 """The ``netheat`` command.
 
 Every command takes ``--json`` (one JSON object on stdout and nothing else there). Errors are one line on
-stderr with exit code 2; never a traceback for bad input.
+stderr with exit code 2; never a traceback for bad input. Bad arguments read ``netheat <command>: error:
+<message> (see netheat <command> --help)``; numeric options are checked before any work (tests/test_cli_fuzz.py
+fuzzes them).
 """
 
 from __future__ import annotations
@@ -18,6 +20,38 @@ import numpy as np
 from .errors import NetheatError
 
 
+def _one_line(text) -> str:
+    """Error text on one line (a message with line breaks would break the one-line contract)."""
+    return "; ".join(line.strip() for line in str(text).splitlines() if line.strip())
+
+
+class Parser(argparse.ArgumentParser):
+    """An ArgumentParser whose errors are one line on stderr and exit status 2:
+    ``netheat <command>: error: <message> (see netheat <command> --help)`` (no usage block).
+
+    Used for the top parser and, through ``parser_class``, for every sub-command parser.
+    """
+
+    def error(self, message):
+        self.exit(2, f"{self.prog}: error: {_one_line(message)} (see {self.prog} --help)\n")
+
+    def parse_args(self, args=None, namespace=None):
+        # Unknown arguments are the chosen command's: let its parser name them (argparse's top parser would).
+        ns, extra = self.parse_known_args(args, namespace)
+        if extra:
+            self._chosen(ns).error(f"unrecognized arguments: {' '.join(extra)}")
+        return ns
+
+    def _chosen(self, ns):
+        """The parser of the (sub-)command selected in ``ns``."""
+        for action in self._actions:
+            if isinstance(action, argparse._SubParsersAction):
+                sub = action.choices.get(getattr(ns, action.dest, None) or "")
+                if isinstance(sub, Parser):
+                    return sub._chosen(ns)
+        return self
+
+
 def _json_default(o):
     if isinstance(o, np.generic):
         return o.item()
@@ -27,7 +61,11 @@ def _json_default(o):
 
 
 def _clean(d):
-    """JSON has no NaN or inf: write null for them."""
+    """JSON has no NaN or inf: write null for them (numpy scalars and arrays included)."""
+    if isinstance(d, np.ndarray):
+        d = d.tolist()
+    elif isinstance(d, np.generic):
+        d = d.item()
     if isinstance(d, dict):
         return {k: _clean(v) for k, v in d.items()}
     if isinstance(d, (list, tuple)):
@@ -37,13 +75,55 @@ def _clean(d):
     return d
 
 
-def _float(name):
+def _number(check=None, what=""):
+    """An argparse type: a float, and if ``check`` is given, one with ``check(v)`` true (``what`` says which).
+    argparse puts the option's name in front of the message."""
     def conv(text):
         try:
-            return float(text)
+            v = float(text)
         except ValueError:
-            raise argparse.ArgumentTypeError(f"{name} must be a number, got {text!r}") from None
+            raise argparse.ArgumentTypeError(f"must be a number, got {text!r}") from None
+        if check is not None and not check(v):
+            raise argparse.ArgumentTypeError(f"must be {what}, got {text!r}")
+        return v
     return conv
+
+
+def _integer(minimum=None, what="an integer"):
+    def conv(text):
+        try:
+            v = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"must be {what}, got {text!r}") from None
+        if minimum is not None and v < minimum:
+            raise argparse.ArgumentTypeError(f"must be {what}, got {text!r}")
+        return v
+    return conv
+
+
+def _finite(v):
+    return math.isfinite(v)
+
+
+def _fraction(v):
+    return 0.0 < v < 1.0
+
+
+PRESSURE = _number(lambda v: _finite(v) and v >= 0, "non-negative and finite [Pa]")
+TEMPERATURE = _number(lambda v: _finite(v) and v > 0, "positive and finite [K]")
+TOL = _number(_fraction, "in (0, 1)")
+DELTA_T = _number(lambda v: _finite(v) and v > 0, "positive and finite [K]")
+AUTO_TOLERANCE = _number(_fraction, "in (0, 1)")
+#: Packing requires max_overlap < 1 (an overlap of a whole radius is no contact).
+MAX_OVERLAP = _number(_fraction, "a fraction of the smaller radius in (0, 1)")
+
+
+def add_max_overlap_argument(p):
+    """``--max-overlap F`` for every command that reads a packing (passed to ``read_packing``)."""
+    from .packing import DEFAULT_MAX_OVERLAP
+    p.add_argument("--max-overlap", type=MAX_OVERLAP, default=None, metavar="F",
+                   help="largest accepted overlap of two grains (or a grain and a wall), as a fraction of the "
+                        f"smaller radius (default: the packing file's sidecar, else {DEFAULT_MAX_OVERLAP})")
 
 
 def add_physics_arguments(p):
@@ -51,21 +131,22 @@ def add_physics_arguments(p):
     p.add_argument("--solid", default="glass",
                    help="glass | steel304 | li4sio4 | k=..,E=..,nu=..,M=.. (SI: W/m/K, Pa, -, kg/mol)")
     p.add_argument("--gas", default="helium", choices=["helium", "air"])
-    p.add_argument("--pressure", type=_float("--pressure"), default=101325.0, help="gas pressure [Pa]; 0 = vacuum")
-    p.add_argument("--temperature", type=_float("--temperature"), default=293.15, help="temperature [K]")
+    p.add_argument("--pressure", type=PRESSURE, default=101325.0, help="gas pressure [Pa]; 0 = vacuum")
+    p.add_argument("--temperature", type=TEMPERATURE, default=293.15, help="temperature [K]")
     p.add_argument("--axis", default="z", choices=["x", "y", "z"], help="heat axis (hot wall at its upper end)")
     p.add_argument("--walls", default="box", choices=["box", "tangent", "none"],
                    help="box: stored walls or the box faces; tangent: tangent to the outermost grains; "
                         "none: fully periodic cell, full keff tensor")
     p.add_argument("--model", default="bob", choices=["bob", "contact-radius", "auto"],
                    help="auto: the simplest model within --auto-tolerance of the full BOB keff (measured)")
-    p.add_argument("--auto-tolerance", type=_float("--auto-tolerance"), default=0.01)
+    p.add_argument("--auto-tolerance", type=AUTO_TOLERANCE, default=0.01,
+                   help="relative keff error accepted by --model auto, in (0, 1) (default 0.01)")
     p.add_argument("--audit", action="store_true",
                    help="also solve with each term switched off and report its effect on keff")
     p.add_argument("--no-smoluchowski", action="store_true", help="k_g' = k_g (paper Fig. 12)")
     p.add_argument("--solver", default="rs", choices=["rs", "sa", "jacobi-cg", "direct", "auto"])
-    p.add_argument("--tol", type=_float("--tol"), default=1e-10, help="relative residual target")
-    p.add_argument("--delta-t", type=_float("--delta-t"), default=1.0, help="wall temperature difference [K]")
+    p.add_argument("--tol", type=TOL, default=1e-10, help="relative residual target, in (0, 1)")
+    p.add_argument("--delta-t", type=DELTA_T, default=1.0, help="wall temperature difference [K]")
 
 
 def _physics(args):
@@ -101,7 +182,7 @@ def cmd_keff(args):
     t0 = time.perf_counter()
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
-        pk = read_packing(args.packing, frame=args.frame)
+        pk = read_packing(args.packing, frame=args.frame, max_overlap=args.max_overlap)
     t_read = time.perf_counter() - t0
     res, out = _run_keff(pk, args, t_read)
     out["warnings"] = [str(w.message) for w in caught] + out["warnings"]
@@ -118,17 +199,20 @@ def cmd_keff(args):
 
 def grain_table(res) -> str:
     """CSV text of the per-grain results of a keff solve, with the structure columns (netheat.structure):
-    id, x, y, z, radius, S6, q6, phi_V, voronoi_volume, surface, ..., temperature, Q_flow, k_zx, k_zy, k_zz,
-    k_zz_over_ks, theta_z."""
+    id, x, y, z, radius, S6, q6, phi_V, voronoi_volume, surface, ..., temperature, Q_flow, k_ax, k_ay, k_az,
+    k_aa_over_ks, theta_a for heat axis a (k_zx, k_zy, k_zz, k_zz_over_ks, theta_z for heat along z; see
+    :meth:`netheat.KeffResult.grain_transport`). A periodic cell (``--walls none``) writes phi_x, phi_y, phi_z,
+    the temperature fluctuation per unit gradient along each axis, instead."""
     from .structure import format_csv, grain_columns, structure
     st = structure(res.packing)
     if hasattr(res, "fluctuation"):  # periodic cell: the periodic temperature fluctuation per unit gradient
         extra = {f"phi_{a}": res.fluctuation[:, k] for k, a in enumerate("xyz")}
     else:
         tr = res.grain_transport(st)
-        extra = {"temperature": res.temperature, "Q_flow": tr["Q_flow"], "k_zx": tr["k_z"][:, 0],
-                 "k_zy": tr["k_z"][:, 1], "k_zz": tr["k_z"][:, 2], "k_zz_over_ks": tr["k_zz_over_ks"],
-                 "theta_z": tr["theta_z"]}
+        a = tr["axis"]
+        extra = {"temperature": res.temperature, "Q_flow": tr["Q_flow"],
+                 **{f"k_{a}{c}": tr["k_vector"][:, k] for k, c in enumerate("xyz")},
+                 f"k_{a}{a}_over_ks": tr["k_axis_over_ks"], f"theta_{a}": tr["theta"]}
     return format_csv(grain_columns(st, extra))
 
 
@@ -148,15 +232,17 @@ def cmd_demo(args):
 
 
 def build_parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="netheat", description="Effective thermal conductivity of granular media "
-                                "from grain-scale structure (modified BOB contact network, steady-state solve).")
+    p = Parser(prog="netheat", description="Effective thermal conductivity of granular media "
+               "from grain-scale structure (modified BOB contact network, steady-state solve).")
     from . import __version__
     p.add_argument("--version", action="version", version=f"netheat {__version__}")
-    sub = p.add_subparsers(dest="command", metavar="COMMAND")
+    sub = p.add_subparsers(dest="command", metavar="COMMAND", parser_class=Parser)
 
     k = sub.add_parser("keff", help="keff of a packing file")
     k.add_argument("packing", help="LAMMPS dump or data file (or an MDAnalysis format)")
-    k.add_argument("--frame", type=int, default=-1, help="dump frame (default: last)")
+    k.add_argument("--frame", type=_integer(what="an integer (negative counts from the end)"),
+                   default=-1, help="dump frame (default: last)")
+    add_max_overlap_argument(k)
     add_physics_arguments(k)
     k.add_argument("--grains", metavar="CSV", help="write per-grain results to this CSV")
     k.add_argument("--overwrite", action="store_true", help="replace existing output files")
@@ -164,8 +250,9 @@ def build_parser() -> argparse.ArgumentParser:
     k.set_defaults(func=cmd_keff)
 
     d = sub.add_parser("demo", help="run a small built-in scene end to end")
-    d.add_argument("--grains", type=int, default=2000, help="number of grains (default 2000)")
-    d.add_argument("--seed", type=int, default=1)
+    d.add_argument("--grains", type=_integer(1, "a positive integer"), default=2000,
+                   help="number of grains (default 2000)")
+    d.add_argument("--seed", type=_integer(0, "a non-negative integer"), default=1)
     add_physics_arguments(d)
     d.add_argument("--json", action="store_true", help="print one JSON object")
     d.set_defaults(func=cmd_demo)
@@ -191,27 +278,36 @@ def _extra_commands():
 
 
 def main(argv=None) -> int:
+    """Run the ``netheat`` command; returns the exit status (0, or 2 with one line on stderr)."""
     try:
         parser = build_parser()
     except ImportError as exc:  # pragma: no cover - broken installation
-        print(f"netheat: cannot load a command module: {exc}", file=sys.stderr)
-        return 2
-    args = parser.parse_args(argv)
-    if not getattr(args, "func", None):
-        parser.print_help()
+        print(f"netheat: cannot load a command module: {_one_line(exc)}", file=sys.stderr)
         return 2
     try:
+        args = parser.parse_args(argv)
+    except SystemExit as exc:  # argument errors (one line, status 2), --help and --version (status 0)
+        return exc.code if isinstance(exc.code, int) else 2
+    if not getattr(args, "func", None):  # no command (or ``pack`` without its sub-command)
+        chosen = parser._chosen(args)
+        names = next((", ".join(a.choices) for a in chosen._actions
+                      if isinstance(a, argparse._SubParsersAction)), "")
+        try:
+            chosen.error(f"a command is required: {names}")
+        except SystemExit as exc:
+            return exc.code
+    try:
         out, text = args.func(args)
-    except NetheatError as exc:
-        print(f"netheat {args.command}: error: {exc}", file=sys.stderr)
+        # Printing is inside: a closed stdout (``netheat keff F --json | head -c 1``) is an OSError too.
+        if getattr(args, "json", False):
+            print(json.dumps(_clean(out), default=_json_default, allow_nan=False))
+        else:
+            print(text)
+        sys.stdout.flush()
+    except (NetheatError, OSError, MemoryError) as exc:
+        msg = _one_line(exc) or type(exc).__name__
+        print(f"netheat {args.command}: error: {msg}", file=sys.stderr)
         return 2
-    except (OSError, MemoryError) as exc:
-        print(f"netheat {args.command}: error: {exc}", file=sys.stderr)
-        return 2
-    if getattr(args, "json", False):
-        print(json.dumps(_clean(out), default=_json_default))
-    else:
-        print(text)
     return 0
 
 

@@ -348,6 +348,10 @@ def conductances(units, model: ContactModel) -> Conductances:
         k_g = np.full(M, gas.k)
     with np.errstate(divide="ignore"):
         lam = np.where(k_g > 0, k_s / np.where(k_g > 0, k_g, 1.0), np.inf)
+    if M and float(lam.min()) < 1.0:
+        raise InputError(f"lambda = k_s / k_g' = {float(lam.min()):.4g} < 1 (k_s = {k_s:g} W/m/K, k_g = {gas.k:g} "
+                         "W/m/K): the BOB contact unit (M15)-(M19) assumes a solid that conducts better than the "
+                         "gas (H ~ ln lambda^2 turns negative below 1)", field="solid.k", value=k_s)
 
     H = np.empty(M)
     sep = ~contact

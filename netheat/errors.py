@@ -23,18 +23,27 @@ class InputError(NetheatError, ValueError):
         The offending value, if one value is at fault.
     path : str or None
         The file at fault, if any.
+    line : int or None
+        The 1-based line of ``path`` at fault, if one line is.
+
+    Examples
+    --------
+    >>> str(InputError("column x has '1.5e', not a number", field="x", value="1.5e", path="a.dump", line=12))
+    "a.dump, line 12: column x has '1.5e', not a number"
     """
 
-    def __init__(self, message, *, field=None, ids=(), value=None, path=None):
+    def __init__(self, message, *, field=None, ids=(), value=None, path=None, line=None):
         parts = []
         if path is not None:
-            parts.append(f"{path}: ")
+            parts.append(f"{path}, line {int(line)}: " if line is not None else f"{path}: ")
         parts.append(message)
         super().__init__("".join(parts))
+        self.message = message
         self.field = field
         self.ids = tuple(int(i) for i in ids)
-        self.value = value
+        self.value = plain(value)
         self.path = None if path is None else str(path)
+        self.line = None if line is None else int(line)
 
 
 class SolverError(NetheatError, RuntimeError):
@@ -61,6 +70,24 @@ class SolverError(NetheatError, RuntimeError):
         self.energy_imbalance = energy_imbalance
         self.iterations = iterations
         self.solver = solver
+
+
+def plain(value):
+    """``value`` with numpy scalars and arrays turned into Python numbers and lists (for messages and JSON).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> plain(np.float64(2.5)), plain(np.array([1, 2]))
+    (2.5, [1, 2])
+    """
+    if hasattr(value, "tolist") and not isinstance(value, (str, bytes)):
+        return value.tolist()
+    if isinstance(value, tuple):
+        return tuple(plain(v) for v in value)
+    if isinstance(value, list):
+        return [plain(v) for v in value]
+    return value
 
 
 def format_ids(ids, limit=8):

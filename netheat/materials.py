@@ -5,7 +5,7 @@ Units are SI throughout: W/m/K, Pa, kg/mol, kg/m^3, K.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field, fields, replace
 from typing import Callable
 
 import numpy as np
@@ -14,6 +14,8 @@ from .errors import InputError
 
 #: Boltzmann constant [J/K].
 K_B = 1.380649e-23
+#: Largest accepted molar mass of a solid [kg/mol]: a guard against units slips (g/mol given as kg/mol).
+MAX_MOLAR_MASS = 10.0
 
 
 def _positive(name, value, allow_zero=False):
@@ -25,13 +27,65 @@ def _positive(name, value, allow_zero=False):
 
 
 @dataclass(frozen=True)
+class PolynomialK:
+    """A conductivity k(T) = c_0 t^n + c_1 t^(n-1) + ... + c_n [W/m/K] in t = T - ``offset`` (default: t in C).
+
+    Coefficients are given **highest power first**, as the formula is printed (and as ``numpy.polyval`` takes
+    them); the terms are summed in that order, as the printed formula would be. Calling it with T [K] gives k.
+    Unlike a Python function it is plain data, so :meth:`Solid.to_dict` stores it and a packing's metadata can
+    carry it.
+
+    Examples
+    --------
+    >>> k = PolynomialK((-0.002876, 2.620))  # k = -0.002876 t + 2.620, t in C
+    >>> round(k(373.15), 4)
+    2.3324
+    """
+
+    coefficients: tuple
+    offset: float = 273.15
+
+    def __post_init__(self):
+        try:
+            c = tuple(float(v) for v in self.coefficients)
+        except (TypeError, ValueError):
+            raise InputError(f"k(T) polynomial coefficients must be numbers, got {self.coefficients!r}",
+                             field="k_of_T", value=self.coefficients) from None
+        if not c or not all(np.isfinite(c)) or not np.isfinite(float(self.offset)):
+            raise InputError(f"k(T) polynomial needs at least one coefficient, all finite, got {self.coefficients!r}"
+                             f" (offset {self.offset!r})", field="k_of_T", value=self.coefficients)
+        object.__setattr__(self, "coefficients", c)
+        object.__setattr__(self, "offset", float(self.offset))
+
+    def __call__(self, T):
+        t = T - self.offset
+        n = len(self.coefficients) - 1
+        k = self.coefficients[0] * t ** n
+        for p, c in enumerate(self.coefficients[1:], start=1):
+            k = k + c * t ** (n - p)
+        return k
+
+    def to_dict(self) -> dict:
+        return {"kind": "polynomial", "coefficients": list(self.coefficients), "offset": self.offset,
+                "order": "highest power first", "variable": "t = T - offset, T in K"}
+
+    @classmethod
+    def from_dict(cls, d: dict) -> "PolynomialK":
+        if "coefficients" not in d:
+            raise InputError("k_of_T: a polynomial needs 'coefficients' (highest power first)", field="k_of_T",
+                             value=d)
+        return cls(tuple(d["coefficients"]), d.get("offset", 273.15))
+
+
+@dataclass(frozen=True)
 class Solid:
     """A grain material.
 
     Parameters
     ----------
     k : float
-        Thermal conductivity k_s [W/m/K] (at ``reference_temperature`` if ``k_of_T`` is given).
+        Thermal conductivity k_s [W/m/K] (with ``k_of_T``: its value at a reference temperature, 20 C for
+        ``LI4SIO4``).
     E : float
         Young's modulus [Pa] (the real one; a LAMMPS run may soften it, see netheat.lammps).
     nu : float
@@ -43,14 +97,17 @@ class Solid:
     heat_capacity : float
         c_p [J/kg/K], used only by the transient reference solvers.
     name : str
-    k_of_T : callable, optional
-        k_s(T) with T in K; ``at(T)`` evaluates it.
+    k_of_T : PolynomialK or callable, optional
+        k_s(T) with T in K; ``at(T)`` evaluates it. A :class:`PolynomialK` is stored by :meth:`to_dict` (and so
+        in a packing's metadata); an arbitrary Python callable is not.
     source : str
 
     Examples
     --------
     >>> round(LI4SIO4.at(773.15).k, 3)  # k_s at 500 C
     2.19
+    >>> Solid.from_dict(LI4SIO4.to_dict()) == LI4SIO4
+    True
     """
 
     k: float
@@ -60,17 +117,23 @@ class Solid:
     density: float = 2500.0
     heat_capacity: float = 800.0
     name: str = "solid"
-    k_of_T: Callable | None = field(default=None, compare=False, repr=False)
+    k_of_T: PolynomialK | Callable | None = field(default=None, repr=False)
     source: str = ""
 
     def __post_init__(self):
         _positive("k", self.k)
         _positive("E", self.E)
         _positive("molar_mass", self.molar_mass)
+        if self.molar_mass > MAX_MOLAR_MASS:
+            raise InputError(f"molar_mass is in kg/mol; {self.molar_mass!r} is above {MAX_MOLAR_MASS:g} kg/mol "
+                             "(SiO2 is 0.06008)", field="molar_mass", value=self.molar_mass)
         _positive("density", self.density)
         _positive("heat_capacity", self.heat_capacity)
         if not -1.0 < float(self.nu) < 0.5:
             raise InputError(f"Poisson's ratio nu must lie in (-1, 0.5), got {self.nu!r}", field="nu", value=self.nu)
+        if self.k_of_T is not None and not callable(self.k_of_T):
+            raise InputError(f"k_of_T must be a PolynomialK or a function of T [K], got {self.k_of_T!r}",
+                             field="k_of_T", value=self.k_of_T)
 
     def at(self, temperature: float) -> "Solid":
         """The solid with k evaluated at ``temperature`` [K] (unchanged if k does not depend on T)."""
@@ -83,6 +146,79 @@ class Solid:
     def reduced_modulus(self) -> float:
         """E* of two like grains, 1/E* = 2 (1 - nu^2)/E  [Pa] (Hertz)."""
         return self.E / (2.0 * (1.0 - self.nu ** 2))
+
+    def to_dict(self) -> dict:
+        """Every field as JSON-able data; :meth:`from_dict` gives back an equal Solid.
+
+        A :class:`PolynomialK` k(T) is written as its coefficients. Any other callable cannot be stored: the dict
+        then says so (``{"kind": "callable", "stored": False, "name": ...}``) and :meth:`from_dict` refuses it.
+
+        Examples
+        --------
+        >>> d = GLASS.to_dict()
+        >>> d["k"], d["heat_capacity"], d["k_of_T"]
+        (1.2, 840.0, None)
+        """
+        d = {f.name: getattr(self, f.name) for f in fields(self) if f.name != "k_of_T"}
+        for name in ("k", "E", "nu", "molar_mass", "density", "heat_capacity"):
+            d[name] = float(d[name])
+        kT = self.k_of_T
+        if kT is None:
+            d["k_of_T"] = None
+        elif isinstance(kT, PolynomialK):
+            d["k_of_T"] = kT.to_dict()
+        else:
+            name = getattr(kT, "__qualname__", None) or type(kT).__qualname__
+            module = getattr(kT, "__module__", None)
+            d["k_of_T"] = {"kind": "callable", "stored": False,
+                           "name": f"{module}.{name}" if module else name}
+        return d
+
+    @classmethod
+    def from_dict(cls, d: dict) -> "Solid":
+        """The Solid of :meth:`to_dict` (also the older dict of name, k, E, nu, molar_mass, density).
+
+        Raises
+        ------
+        InputError
+            A field is missing or unknown, or k(T) was a Python function that :meth:`to_dict` could not store.
+        """
+        if not isinstance(d, dict):
+            raise InputError(f"a solid must be a dict of its fields, got {type(d).__name__}", field="solid",
+                             value=d)
+        known = {f.name for f in fields(cls)}
+        unknown = sorted(set(d) - known)
+        if unknown:
+            raise InputError(f"solid: unknown field(s) {', '.join(unknown)}; known: {', '.join(sorted(known))}",
+                             field="solid", value=d)
+        missing = sorted({"k", "E", "nu", "molar_mass"} - set(d))
+        if missing:
+            raise InputError(f"solid: missing field(s) {', '.join(missing)}", field="solid", value=d)
+        kw = {k: v for k, v in d.items() if k != "k_of_T"}
+        for name in ("k", "E", "nu", "molar_mass", "density", "heat_capacity"):
+            if name in kw:
+                if isinstance(kw[name], (bool, str)) or not isinstance(kw[name], (int, float, np.number)):
+                    raise InputError(f"solid: {name} must be a number, got {kw[name]!r}", field=name,
+                                     value=kw[name])
+                kw[name] = float(kw[name])
+        for name in ("name", "source"):
+            if name in kw and not isinstance(kw[name], str):
+                raise InputError(f"solid: {name} must be a string, got {kw[name]!r}", field=name, value=kw[name])
+        kT = d.get("k_of_T")
+        if kT is not None:
+            kind = kT.get("kind") if isinstance(kT, dict) else None
+            if kind == "polynomial":
+                kw["k_of_T"] = PolynomialK.from_dict(kT)
+            elif kind == "callable":
+                raise InputError(
+                    f"solid {d.get('name', '?')!r}: field k_of_T was the Python function "
+                    f"{kT.get('name', '?')}, which could not be stored with the data, so its k(T) is lost; pass "
+                    "the solid explicitly (solid=... in Python, --solid ... on the command line), or give it a "
+                    "PolynomialK k(T) so that it can be stored", field="k_of_T", value=kT)
+            else:
+                raise InputError(f"solid: k_of_T must be null or a dict of kind 'polynomial', got {kT!r}",
+                                 field="k_of_T", value=kT)
+        return cls(**kw)
 
     @classmethod
     def parse(cls, text: str) -> "Solid":
@@ -106,6 +242,8 @@ class Solid:
             k = k.strip().lower()
             if k not in names:
                 raise InputError(f"--solid: unknown key {k!r}; use k, E, nu, M, rho, cp", field="solid", value=text)
+            if names[k] in kw:
+                raise InputError(f"--solid: duplicate key {k!r}", field="solid", value=text)
             try:
                 kw[names[k]] = float(v)
             except ValueError:
@@ -116,10 +254,9 @@ class Solid:
         return cls(name="custom", **kw)
 
 
-def _li4sio4_k(T):
-    """Li4SiO4 k_s(T), T in K: the Peeketi RN-code polynomial in T [C] (validation-data.md section 5)."""
-    t = T - 273.15
-    return 7.317e-12 * t ** 4 - 1.302e-8 * t ** 3 + 8.712e-6 * t ** 2 - 0.002876 * t + 2.620
+#: Li4SiO4 k_s(T), T in K: the Peeketi RN-code polynomial in t = T - 273.15 [C] (validation-data.md section 5),
+#: 7.317e-12 t^4 - 1.302e-8 t^3 + 8.712e-6 t^2 - 0.002876 t + 2.620.
+_li4sio4_k = PolynomialK((7.317e-12, -1.302e-8, 8.712e-6, -0.002876, 2.620))
 
 
 #: Soda-lime/silica glass beads, paper Sec. 3; molar mass of SiO2 assumed (model.md U8).
@@ -189,8 +326,14 @@ class Gas:
             raise InputError(f"unknown gas {name!r}; known: {', '.join(_GASES)}", field="gas", value=name)
         g = _GASES[key]
         T = _positive("temperature", temperature)
-        return cls(key, _positive("pressure", pressure, allow_zero=True), T, float(g["k_of_T"](T)), g["d_g"],
-                   g["molar_mass"])
+        try:
+            k = float(g["k_of_T"](T))
+        except OverflowError:
+            k = float("nan")
+        if not (np.isfinite(k) and k > 0):
+            raise InputError(f"the {key} conductivity fit (M6)/(M7) gives k_g = {k:g} W/m/K at T = {T:g} K: that "
+                             "temperature is outside what the fit can describe", field="temperature", value=T)
+        return cls(key, _positive("pressure", pressure, allow_zero=True), T, k, g["d_g"], g["molar_mass"])
 
     @classmethod
     def helium(cls, pressure: float = 101325.0, temperature: float = 293.15) -> "Gas":

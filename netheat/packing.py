@@ -13,7 +13,7 @@ from functools import cached_property
 import numpy as np
 from scipy.spatial import cKDTree
 
-from .errors import InputError, format_ids
+from .errors import InputError, format_ids, plain
 
 AXES = {"x": 0, "y": 1, "z": 2}
 
@@ -21,6 +21,46 @@ AXES = {"x": 0, "y": 1, "z": 2}
 #: Softened LAMMPS packings (E ~ 63 MPa) pressed to 1 MPa reach d / r of a few per cent; beyond ~10 % the
 #: Hertz contact model behind (M4) no longer holds.
 DEFAULT_MAX_OVERLAP = 0.1
+
+
+def _positive_integers(values, name: str, n: int, src) -> np.ndarray:
+    """``values`` as an (n,) int64 array of positive integers (LAMMPS ids and types start at 1).
+
+    Integer arrays pass; float arrays pass only if every value is a finite whole number below 2**53 (no silent
+    truncation of 2.5 or of inf); anything else is an :class:`InputError` naming the first bad value plainly.
+    """
+    a = np.asarray(values).reshape(-1)
+    if a.shape[0] != n:
+        raise InputError(f"{name} has {a.shape[0]} values for {n} grains", field=name, path=src)
+    if a.dtype == bool or not (np.issubdtype(a.dtype, np.integer) or np.issubdtype(a.dtype, np.floating)):
+        raise InputError(f"{name} must hold integers, got dtype {a.dtype}", field=name, path=src)
+    if np.issubdtype(a.dtype, np.floating):
+        with np.errstate(invalid="ignore"):
+            bad = ~np.isfinite(a) | (a != np.round(a)) | (np.abs(a) >= 2.0 ** 53)
+        if np.any(bad):
+            k = int(np.flatnonzero(bad)[0])
+            raise InputError(f"{name} must hold whole numbers; value {k + 1} is {float(a[k])!r}", field=name,
+                             value=float(a[k]), path=src)
+    a = a.astype(np.int64)
+    if np.any(a < 1):
+        k = int(np.flatnonzero(a < 1)[0])
+        raise InputError(f"{name} must be positive integers (LAMMPS counts from 1); value {k + 1} is {int(a[k])}",
+                         field=name, value=int(a[k]), path=src)
+    return a
+
+
+def _finite_float(value, name: str) -> float:
+    """``float(value)`` if it is a finite real number, else an :class:`InputError` naming ``name``."""
+    if isinstance(value, (bool, np.bool_)) or isinstance(value, (str, bytes)):
+        raise InputError(f"{name} must be a finite number, got {plain(value)!r}", field=name, value=plain(value))
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise InputError(f"{name} must be a finite number, got {plain(value)!r}", field=name,
+                         value=plain(value)) from None
+    if not np.isfinite(v):
+        raise InputError(f"{name} must be a finite number, got {v!r}", field=name, value=v)
+    return v
 
 
 def axis_index(axis) -> int:
@@ -33,9 +73,10 @@ def axis_index(axis) -> int:
     """
     if isinstance(axis, str) and axis.lower() in AXES:
         return AXES[axis.lower()]
-    if isinstance(axis, (int, np.integer)) and 0 <= int(axis) <= 2:
+    if isinstance(axis, (int, np.integer)) and not isinstance(axis, bool) and 0 <= int(axis) <= 2:
         return int(axis)
-    raise InputError(f"axis must be one of x, y, z (or 0, 1, 2), got {axis!r}", field="axis", value=axis)
+    raise InputError(f"axis must be one of x, y, z (or 0, 1, 2), got {plain(axis)!r}", field="axis",
+                     value=plain(axis))
 
 
 @dataclass(frozen=True)
@@ -57,10 +98,11 @@ class Box:
         lo = np.asarray(self.lo, dtype=np.float64).reshape(3)
         hi = np.asarray(self.hi, dtype=np.float64).reshape(3)
         if not (np.all(np.isfinite(lo)) and np.all(np.isfinite(hi))):
-            raise InputError(f"box bounds must be finite, got lo={lo}, hi={hi}", field="box", value=(lo, hi))
+            raise InputError(f"box bounds must be finite, got lo={lo.tolist()}, hi={hi.tolist()}", field="box",
+                             value=(lo.tolist(), hi.tolist()))
         if np.any(hi <= lo):
-            raise InputError(f"box hi must exceed lo on every axis, got lo={lo}, hi={hi}", field="box",
-                             value=(lo, hi))
+            raise InputError(f"box hi must exceed lo on every axis, got lo={lo.tolist()}, hi={hi.tolist()}",
+                             field="box", value=(lo.tolist(), hi.tolist()))
         object.__setattr__(self, "lo", lo)
         object.__setattr__(self, "hi", hi)
         object.__setattr__(self, "periodic", tuple(bool(p) for p in self.periodic))
@@ -95,11 +137,17 @@ class Cylinder:
     axis: int = 2
 
     def __post_init__(self):
-        r = float(self.radius)
-        if not np.isfinite(r) or r <= 0:
-            raise InputError(f"cylinder radius must be positive and finite, got {self.radius!r}",
-                             field="cylinder.radius", value=self.radius)
-        c = tuple(float(v) for v in np.asarray(self.center, dtype=np.float64).reshape(2))
+        r = _finite_float(self.radius, "cylinder.radius")
+        if r <= 0:
+            raise InputError(f"cylinder radius must be positive and finite, got {r!r}", field="cylinder.radius",
+                             value=r)
+        try:
+            c = tuple(float(v) for v in np.asarray(self.center, dtype=np.float64).reshape(2))
+        except (TypeError, ValueError):
+            raise InputError(f"cylinder center must be two numbers, got {plain(self.center)!r}",
+                             field="cylinder.center", value=plain(self.center)) from None
+        if not all(np.isfinite(c)):
+            raise InputError(f"cylinder center must be finite, got {c}", field="cylinder.center", value=c)
         object.__setattr__(self, "radius", r)
         object.__setattr__(self, "center", c)
         object.__setattr__(self, "axis", axis_index(self.axis))
@@ -139,13 +187,10 @@ class PlaneWall:
 
     def __post_init__(self):
         object.__setattr__(self, "axis", axis_index(self.axis))
-        object.__setattr__(self, "position", float(self.position))
+        object.__setattr__(self, "position", _finite_float(self.position, "wall.position"))
         if self.side not in ("lo", "hi"):
-            raise InputError(f"wall side must be 'lo' or 'hi', got {self.side!r}", field="wall.side",
+            raise InputError(f"wall side must be 'lo' or 'hi', got {plain(self.side)!r}", field="wall.side",
                              value=self.side)
-        if not np.isfinite(self.position):
-            raise InputError(f"wall position must be finite, got {self.position!r}", field="wall.position",
-                             value=self.position)
 
     def distance(self, positions) -> np.ndarray:
         """Signed distance of points from the wall, positive on the grains' side [m]."""
@@ -217,20 +262,13 @@ class Packing:
         rad = np.array(self.radii, dtype=np.float64, copy=True).reshape(-1)
         if rad.shape[0] != n:
             raise InputError(f"radii has {rad.shape[0]} values for {n} grains", field="radius", path=src)
-        ids = np.arange(1, n + 1, dtype=np.int64) if self.ids is None else np.asarray(self.ids).reshape(-1)
-        if ids.shape[0] != n:
-            raise InputError(f"ids has {ids.shape[0]} values for {n} grains", field="id", path=src)
-        if not np.issubdtype(ids.dtype, np.integer):
-            raise InputError("ids must be integers", field="id", path=src)
-        ids = ids.astype(np.int64)
-        types = np.ones(n, dtype=np.int64) if self.types is None else np.asarray(self.types, np.int64).reshape(-1)
-        if types.shape[0] != n:
-            raise InputError(f"types has {types.shape[0]} values for {n} grains", field="type", path=src)
+        ids = np.arange(1, n + 1, dtype=np.int64) if self.ids is None else _positive_integers(self.ids, "id", n, src)
+        types = np.ones(n, dtype=np.int64) if self.types is None else _positive_integers(self.types, "type", n, src)
         if n == 0:
             raise InputError("the packing has no grains", field="positions", path=src)
         if not 0 <= float(self.max_overlap) < 1:
             raise InputError(f"max_overlap must lie in [0, 1), got {self.max_overlap}", field="max_overlap",
-                             value=self.max_overlap)
+                             value=self.max_overlap, path=src)
 
         # Duplicate ids first: every later message names grains by id.
         uniq, counts = np.unique(ids, return_counts=True)
@@ -246,7 +284,7 @@ class Packing:
         bad = ~np.isfinite(rad) | (rad <= 0)
         if np.any(bad):
             i = np.flatnonzero(bad)
-            raise InputError(f"grain {format_ids(ids[i])}: radius must be positive and finite, got {rad[i[0]]!r}",
+            raise InputError(f"grain {format_ids(ids[i])}: radius must be positive and finite, got {float(rad[i[0]])}",
                              field="radius", ids=ids[i], value=float(rad[i[0]]), path=src)
 
         box = self.box
@@ -258,8 +296,11 @@ class Packing:
         L = box.lengths
         for a in range(3):
             if box.periodic[a]:
-                pos[:, a] = box.lo[a] + np.mod(pos[:, a] - box.lo[a], L[a])
-                pos[pos[:, a] >= box.hi[a], a] = box.lo[a]  # mod can round up to L
+                # Only centres outside [lo, hi) move: re-wrapping those inside would change them by a rounding.
+                out = (pos[:, a] < box.lo[a]) | (pos[:, a] >= box.hi[a])
+                if np.any(out):
+                    pos[out, a] = box.lo[a] + np.mod(pos[out, a] - box.lo[a], L[a])
+                    pos[out & (pos[:, a] >= box.hi[a]), a] = box.lo[a]  # mod can round up to L
         outside = np.zeros(n, bool)
         for a in range(3):
             if not box.periodic[a]:
@@ -298,7 +339,8 @@ class Packing:
                 k = i[np.argmax(d[i] / rad[i])]
                 raise InputError(
                     f"grain {format_ids(ids[i])}: crosses the {w.side} wall {'xyz'[w.axis]}={w.position:.9g} m "
-                    f"(overlap {d[k]:.4g} m = {d[k] / rad[k]:.3g} r for grain {ids[k]}; bound {self.max_overlap} r)",
+                    f"(overlap {d[k]:.4g} m = {d[k] / rad[k]:.3g} r for grain {ids[k]}; bound {self.max_overlap} r; raise "
+                    "max_overlap (CLI: --max-overlap) if this is intended)",
                     field="position", ids=ids[i], value=float(d[k]), path=src)
         c = self.container
         if c is not None:
@@ -315,7 +357,8 @@ class Packing:
                 k = i[np.argmax(d[i] / rad[i])]
                 raise InputError(
                     f"grain {format_ids(ids[i])}: outside the cylinder of radius {c.radius:.9g} m "
-                    f"(overlap {d[k]:.4g} m = {d[k] / rad[k]:.3g} r for grain {ids[k]}; bound {self.max_overlap} r)",
+                    f"(overlap {d[k]:.4g} m = {d[k] / rad[k]:.3g} r for grain {ids[k]}; bound {self.max_overlap} r; raise "
+                    "max_overlap (CLI: --max-overlap) if this is intended)",
                     field="position", ids=ids[i], value=float(d[k]), path=src)
 
     def _check_overlaps(self):
@@ -331,7 +374,7 @@ class Packing:
             raise InputError(
                 f"{k.size} grain pair(s) overlap by more than {self.max_overlap} of the smaller radius; worst: grains "
                 f"{self.ids[i[worst]]} and {self.ids[j[worst]]} overlap by {d[worst]:.4g} m = {rel[worst]:.3g} r "
-                f"(grains involved: {format_ids(culprits)}). Raise max_overlap if this is intended.",
+                f"(grains involved: {format_ids(culprits)}). Raise max_overlap (CLI: --max-overlap) if this is intended.",
                 field="position", ids=culprits, value=float(d[worst]), path=self.source)
 
     # ------------------------------------------------------------------ neighbours

@@ -73,7 +73,8 @@ class Audit:
     def summary(self) -> str:
         lines = [f"effect of each term on keff (re-solved without it, {self.seconds:.2f} s):"]
         for k, v in self.reduced.items():
-            lines.append(f"  {k:16s} keff {v:.6g} W/m/K ({(v - self.full) / self.full:+.2%} against the full model)")
+            rel = f"{(v - self.full) / self.full:+.2%}" if self.full else "n/a"
+            lines.append(f"  {k:16s} keff {v:.6g} W/m/K ({rel} against the full model)")
         return "\n".join(lines)
 
 

@@ -6,6 +6,10 @@ minimum-image vector from i to j and L the weighted graph Laplacian. L has a con
 connected component; fixing phi at one grain per component removes it and leaves an SPD system. The mean heat
 flux is q = (1/V) sum_units Q_ij r_ij with Q_ij = G_ij (T_i - T_j), and keff = -dq/dg: one solve (with one
 AMG hierarchy) per column of the 3x3 tensor.
+
+Each solve checks itself by its energy balance: at steady state the net heat into every grain from its units,
+sum_j Q_ji, vanishes, so sum_i |sum_j Q_ji| / sum_units |Q_ij| measures how far the solution is from it (the
+periodic counterpart of |Q_in - Q_out| / Q_in between walls), independently of the solver's residual norm.
 """
 
 from __future__ import annotations
@@ -25,9 +29,46 @@ from .solve import SolveStats, solve_linear
 from .units import Units, find_units
 
 
+def _unit_heat(units: Units, G, phi, c: int):
+    """Heat Q_ij [W] from i to j through each conducting unit for a unit gradient (1 K/m) along axis ``c`` and
+    the fluctuation ``phi`` [m]: Q_ij = G_ij (T_i - T_j), T_j - T_i = r_ij,c + phi_j - phi_i.
+
+    Returns i, j, Q and the minimum-image vectors r_ij [m] of the units with G > 0.
+    """
+    on = G > 0
+    i, j, Gc = units.i[on], units.j[on], G[on]
+    rvec = units.normal[on] * units.distance[on, None]  # minimum-image vector i -> j
+    dT = rvec[:, c] + phi[j] - phi[i]  # T_j - T_i
+    return i, j, -Gc * dT, rvec
+
+
+def heat_balance(units: Units, G, fluctuation) -> np.ndarray:
+    """Energy imbalance of each of the three imposed-gradient solves of a periodic cell.
+
+    For the solve with the unit gradient along c: sum_i |net heat into grain i| / sum_units |Q_ij|, the net
+    heat into grain i being sum_j Q_ji over its units (zero at steady state).
+
+    Returns
+    -------
+    (3,) float array; 0 where no unit carries heat.
+    """
+    n = units.n_grains
+    out = np.zeros(3)
+    for c in range(3):
+        i, j, Q, _ = _unit_heat(units, G, fluctuation[:, c], c)
+        net = np.bincount(j, Q, n) - np.bincount(i, Q, n)  # heat into each grain
+        total = float(np.sum(np.abs(Q)))
+        out[c] = float(np.sum(np.abs(net)) / total) if total > 0 else 0.0
+    return out
+
+
 @dataclass
 class PeriodicResult:
-    """keff tensor of a fully periodic cell, with the fluctuation field of each imposed gradient."""
+    """keff tensor of a fully periodic cell, with the fluctuation field of each imposed gradient.
+
+    ``n_clusters`` counts the connected components of the conducting network (each solved on its own),
+    ``n_isolated`` the grains with no conducting unit at all (single-grain components).
+    """
 
     keff_tensor: np.ndarray
     fluctuation: np.ndarray  # (N, 3): phi for unit gradients along x, y, z [K per K/m = m]
@@ -47,24 +88,57 @@ class PeriodicResult:
         """K[axis, axis] [W/m/K]."""
         return float(self.keff_tensor[self.axis, self.axis])
 
+    @property
+    def energy_imbalances(self) -> np.ndarray:
+        """(3,) energy imbalance of the solves with the gradient along x, y, z (:func:`heat_balance`)."""
+        return heat_balance(self.units, self.conductance.G, self.fluctuation)
+
+    @property
+    def energy_imbalance(self) -> float:
+        """max over the three imposed-gradient solves of sum_i |net heat into grain i| / sum_units |Q_unit|.
+
+        Zero at steady state; a measure of the heat balance of the solution, not the solver's residual norm.
+        """
+        return float(np.max(self.energy_imbalances))
+
     def to_dict(self) -> dict:
+        """The JSON summary, with the keys of a walled solve (DESIGN.md) read for a cell without walls:
+
+        * ``keff_inflow``, ``keff_gradient``: both K[axis][axis] (no walls, so no separate inflow and fitted
+          gradient); ``keff_tensor`` the full tensor;
+        * ``heat_inflow``, ``heat_outflow``: derived, not measured: K[axis][axis] * area / length, the heat
+          through the cell for a 1 K drop across its length along axis (``delta_T``, ``length``, ``area``);
+        * ``energy_imbalance``: max over the three solves of sum_i |net heat into grain i| / sum_units |Q_unit|
+          (``energy_imbalances`` per solve); ``residual``: the largest relative residual of the three solves;
+        * ``n_floating``: the grains that take no part in the heat flow; in a periodic cell these are the
+          isolated grains (no conducting unit, also reported as ``n_isolated``); other clusters that do not
+          join the main one are solved on their own (``n_clusters`` components in all);
+        * ``n_wall_units``: 0; ``iterations`` and ``solve_seconds``: totals over the three solves
+          (``iterations_per_solve`` each).
+        """
         u = self.units
         st = self.stats
         n_cont = int(np.count_nonzero(u.contacting))
         L = self.packing.box.lengths
         a = self.axis
         area = float(np.prod(np.delete(L, a)))
+        heat = self.keff * area / L[a]  # 1 K across the cell length along the axis
+        imb = self.energy_imbalances
         return {
             "keff_tensor": self.keff_tensor.tolist(),
             "keff_inflow": self.keff, "keff_gradient": self.keff,
-            "keff_note": "periodic cell: keff_inflow and keff_gradient both report keff_tensor[axis][axis]",
-            "heat_inflow": self.keff * area / L[a], "heat_outflow": self.keff * area / L[a],
+            "keff_note": "periodic cell: keff_inflow and keff_gradient both report keff_tensor[axis][axis]; "
+                         "heat_inflow and heat_outflow are derived from it, keff_tensor[axis][axis] * area / "
+                         "length, the heat through the cell for delta_T = 1 K across its length along axis",
+            "heat_inflow": heat, "heat_outflow": heat, "delta_T": 1.0, "length": float(L[a]), "area": area,
             "tensor_asymmetry": self.asymmetry,
             "n_grains": self.packing.n_grains, "n_units": u.n_units, "n_contacts": n_cont,
             "n_gaps": u.n_units - n_cont, "n_wall_units": 0, "n_floating": self.n_isolated,
-            "n_clusters": self.n_clusters,
+            "n_isolated": self.n_isolated, "n_clusters": self.n_clusters,
             "solver": st[0].solver, "iterations": int(sum(s.iterations for s in st)),
-            "residual": float(max(s.residual for s in st)), "energy_imbalance": float(max(s.residual for s in st)),
+            "iterations_per_solve": [int(s.iterations) for s in st],
+            "residual": float(max(s.residual for s in st)), "tol": float(st[0].tol),
+            "energy_imbalance": float(np.max(imb)), "energy_imbalances": imb.tolist(),
             "seconds": self.seconds, "solve_seconds": float(sum(s.seconds for s in st)), "timings": self.timings,
             "axis": "xyz"[a], "model": self.conductance.model.describe(),
         }
@@ -76,14 +150,26 @@ class PeriodicResult:
         return (f"keff tensor (periodic cell) [W/m/K]:\n{rows}\n"
                 f"keff_{'xyz'[self.axis]}{'xyz'[self.axis]} = {self.keff:.6g} W/m/K; asymmetry {self.asymmetry:.1e}\n"
                 f"model {d['model']}\ngrains {d['n_grains']}, units {d['n_units']} (contacts {d['n_contacts']}, gaps "
-                f"{d['n_gaps']}), clusters {d['n_clusters']}, isolated grains {d['n_floating']}\n"
+                f"{d['n_gaps']}), clusters {d['n_clusters']}, isolated grains {d['n_isolated']}\n"
                 f"solver {d['solver']}: {d['iterations']} iterations in 3 solves, residual {d['residual']:.1e}, "
-                f"{d['solve_seconds']:.3f} s (total {d['seconds']:.3f} s)")
+                f"energy imbalance {d['energy_imbalance']:.1e}, {d['solve_seconds']:.3f} s "
+                f"(total {d['seconds']:.3f} s)")
 
 
 def periodic_conductivity(packing: Packing, model: ContactModel, axis="z", solver: str = "rs",
                           tol: float = 1e-10) -> PeriodicResult:
     """The 3x3 keff tensor of a fully periodic packing [W/m/K].
+
+    ``result.energy_imbalance`` is the heat balance of the solution (see :func:`heat_balance`), ``stats`` the
+    solver's residuals.
+
+    Raises
+    ------
+    InputError
+        The packing is not periodic on all three axes.
+    SolverError
+        Conductances that are not finite, no conducting path across the cell (keff = 0), or a tensor that is
+        not finite.
 
     Examples
     --------
@@ -105,9 +191,18 @@ def periodic_conductivity(packing: Packing, model: ContactModel, axis="z", solve
     t2 = time.perf_counter()
     n = packing.n_grains
     G = cond.G
+    if not np.all(np.isfinite(G)):
+        bad = ~np.isfinite(G)
+        raise SolverError(f"{np.count_nonzero(bad)} of {units.n_units} unit conductances are not finite (solid "
+                          f"k = {model.solid.k:g} W/m/K, gas k = {model.gas.k:g} W/m/K); check the material "
+                          "properties", solver=solver)
     on = G > 0
     i, j, Gc = units.i[on], units.j[on], G[on]
     rvec = units.normal[on] * units.distance[on, None]  # minimum-image vector i -> j
+    if not on.any():
+        raise SolverError(f"no conducting path crosses the periodic cell: none of its {units.n_units} units "
+                          f"conducts ({n} grains); keff = 0 for this scene (in vacuum only overlapping contacts "
+                          "conduct)", solver=solver)
     L = laplacian(n, i, j, Gc)
     n_comp, label = connected_components(sp.coo_matrix((np.ones(i.size), (i, j)), shape=(n, n)), directed=False)
     sizes = np.bincount(label, minlength=n_comp)
@@ -134,14 +229,16 @@ def periodic_conductivity(packing: Packing, model: ContactModel, axis="z", solve
             st = SolveStats(solver, 0, 0.0, 0.0, tol=tol)
         stats.append(st)
         phis[:, c] = phi
-        dT = gdotr + phi[j] - phi[i]  # T_j - T_i
-        Q = -Gc * dT  # heat from i to j
+        _, _, Q, _ = _unit_heat(units, G, phi, c)
         q = (Q[:, None] * rvec).sum(axis=0) / V
         K[:, c] = -q
     t4 = time.perf_counter()
     scale = np.max(np.abs(K))
     if not np.all(np.isfinite(K)):
         raise SolverError("the keff tensor is not finite", solver=solver)
+    if scale == 0:  # only finite clusters: each settles to one temperature and carries no mean flux
+        raise SolverError(f"no conducting path crosses the periodic cell: its {n_comp} clusters of conducting "
+                          "units are all finite; keff = 0 for this scene", solver=solver)
     asym = float(np.max(np.abs(K - K.T)) / scale) if scale > 0 else 0.0
     return PeriodicResult(K, phis, asym, units, cond, stats, packing, int(n_comp), int(np.count_nonzero(sizes == 1)),
                           a, time.perf_counter() - t0,

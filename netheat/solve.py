@@ -112,6 +112,12 @@ def solve_linear(A, b, solver: str = "rs", tol: float = 1e-10, maxiter: int | No
         return np.zeros(0), SolveStats(solver, 0, 0.0, 0.0, tol=tol)
     if not (np.all(np.isfinite(A.data)) and np.all(np.isfinite(b))):
         raise SolverError("the system holds NaN or inf", solver=solver)
+    amax = float(np.max(np.abs(A.data))) if A.nnz else 0.0
+    if amax > 0 and not 2.0 ** -400 < amax < 2.0 ** 400:
+        # Extreme conductances (k ~ 1e300) would overflow inside AMG set-up and CG; x is unchanged by scaling
+        # A and b with the same power of two, and so is every relative residual.
+        s = 2.0 ** -float(np.round(np.log2(amax)))
+        return solve_linear(A * s, b * s, solver=solver, tol=tol, maxiter=maxiter, x0=x0)
     t0 = time.perf_counter()
     history = []
     hierarchy = ""

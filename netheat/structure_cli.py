@@ -36,12 +36,16 @@ def _positive_float(name):
 
 
 def add_commands(subparsers):
-    """Add ``structure PACKING [--out grains.csv] [--ovito FILE] [--json] [--overwrite] [surface options]``."""
+    """Add ``structure PACKING [--out grains.csv] [--ovito FILE] [--max-overlap F] [--json] [--overwrite]
+    [surface options]``."""
+    from .cli import add_max_overlap_argument
+
     p = subparsers.add_parser(
         "structure", help="q6, S6, Voronoi phi_V and surface grains of a packing",
         description="Per-grain bond order q6, structural index S6 (0-12) and Voronoi packing fraction phi_V, "
                     "with the means over non-surface grains (model.md sections 9, 10).")
     p.add_argument("packing", help="LAMMPS dump or data file (or an MDAnalysis format)")
+    add_max_overlap_argument(p)
     p.add_argument("--out", metavar="CSV",
                    help="write one row per grain: id,x,y,z,radius,S6,q6,q6_norm,phi_V,voronoi_volume,surface")
     p.add_argument("--ovito", metavar="FILE",
@@ -94,7 +98,7 @@ def cmd_structure(args):
 
     _refuse_existing(args)
     t0 = time.perf_counter()
-    pk = read_packing(args.packing)
+    pk = read_packing(args.packing, max_overlap=args.max_overlap)
     t_read = time.perf_counter() - t0
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")

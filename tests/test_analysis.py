@@ -1,5 +1,6 @@
 """keff against analytic networks, conservation, floating clusters, solvers and their failures."""
 
+import dataclasses
 import json
 import warnings
 
@@ -235,3 +236,138 @@ def test_grain_transport_with_voronoi_volumes(glass, helium_1atm_300):
     assert np.allclose(tr["k_z"][interior, 2], G_gg / s, rtol=1e-6)
     assert np.allclose(tr["k_zz_over_ks"][interior], G_gg / s / 1.2, rtol=1e-6)
     assert np.allclose(tr["theta_z"][interior], 0.0, atol=1e-6)
+
+
+# new components = (old z, old x, old y): heat along old z becomes heat along new x
+CYCLE = [2, 0, 1]
+
+
+def cycled(pk):
+    """``pk`` with its axes relabelled by CYCLE: positions, box, periodic flags, walls and container."""
+    new_axis = np.argsort(CYCLE)  # old axis -> new axis
+    b = pk.box
+    box = nh.Box(b.lo[CYCLE], b.hi[CYCLE], tuple(np.asarray(b.periodic)[CYCLE]))
+    walls = tuple(nh.PlaneWall(int(new_axis[w.axis]), w.position, w.side) for w in pk.walls)
+    c = pk.container
+    if c is not None:
+        # the centre lists the plane axes in axis order; after the relabelling that order may swap
+        old_plane = c.plane_axes
+        cyl = nh.Cylinder(c.radius, (0.0, 0.0), int(new_axis[c.axis]))
+        by_new = dict(zip((int(new_axis[a]) for a in old_plane), c.center))
+        c = nh.Cylinder(c.radius, tuple(by_new[a] for a in cyl.plane_axes), cyl.axis)
+    return pk.replace(positions=pk.positions[:, CYCLE], box=box, walls=walls, container=c)
+
+
+def walled_bed():
+    pk = nh.gallery.random_dense(300, radius=1e-3, phi=0.55, seed=3, periodic=(True, True, False))
+    lo, hi = pk.box.lo[2], pk.box.hi[2]
+    return pk.replace(walls=(nh.PlaneWall(2, lo, "lo"), nh.PlaneWall(2, hi, "hi")))
+
+
+@pytest.mark.parametrize("make", [walled_bed, lambda: nh.gallery.cylinder_bed(150, seed=4)],
+                         ids=["walled-bed", "cylinder"])
+def test_grain_transport_follows_the_heat_axis(make, glass, helium_1atm_300):
+    """Relabelling the axes (z -> x) and solving along the new x gives the same grain-scale results: k along
+    the heat axis, theta, Q_flow, temperatures and Voronoi volumes agree and the vector components permute."""
+    pk = make()
+    pk_x = cycled(pk)
+    assert pk_x.walls == tuple(nh.PlaneWall(0, w.position, w.side) for w in pk.walls)
+    z = nh.effective_conductivity(pk, glass, helium_1atm_300, axis="z", tol=1e-13)
+    x = nh.effective_conductivity(pk_x, glass, helium_1atm_300, axis="x", tol=1e-13)
+    assert x.n_units == z.n_units and x.keff_inflow == pytest.approx(z.keff_inflow, rel=1e-9)
+    assert np.allclose(x.temperature, z.temperature, rtol=0, atol=1e-9)
+    st_z, st_x = nh.structure(pk), nh.structure(pk_x)
+    assert np.allclose(st_x.voronoi_volume, st_z.voronoi_volume, rtol=1e-9, atol=0)
+    tz, tx = z.grain_transport(st_z), x.grain_transport(st_x)
+    assert tz["axis"] == "z" and tx["axis"] == "x"
+    scale = np.max(np.abs(tz["k_vector"]))
+    assert np.allclose(tx["k_vector"], tz["k_vector"][:, CYCLE], rtol=0, atol=1e-9 * scale)
+    assert np.allclose(tx["k_xx_over_ks"], tz["k_zz_over_ks"], rtol=0, atol=1e-9 * scale)
+    assert np.allclose(tx["k_axis_over_ks"], tz["k_axis_over_ks"], rtol=0, atol=1e-9 * scale)
+    assert np.mean(tx["k_axis_over_ks"]) > 0
+    assert np.allclose(tx["theta_x"], tz["theta_z"], rtol=0, atol=1e-7)
+    assert np.allclose(tx["theta"], tz["theta"], rtol=0, atol=1e-7)
+    assert np.median(tx["theta"]) < np.pi / 4  # the old code read k_z of a heat-along-x solve: theta ~ pi/2
+    assert np.allclose(tx["Q_flow"], tz["Q_flow"], rtol=0, atol=1e-9 * np.max(tz["Q_flow"]))
+    # the axis-letter keys are the generic arrays; heat along z keeps the paper's names
+    assert tz["k_z"] is tz["k_vector"] and tx["k_x"] is tx["k_vector"] and "k_z" not in tx
+    assert np.array_equal(tz["theta_z"], nh.KeffResult.anisotropy(tz["k_z"]))
+    assert np.array_equal(tx["theta_x"], nh.KeffResult.anisotropy(tx["k_x"], axis="x"))
+
+
+def test_periodic_energy_imbalance_is_the_heat_balance(glass, helium_1atm_300):
+    """energy_imbalance of a periodic cell is sum_i |net heat into grain i| / sum |Q_unit|, not the residual:
+    tiny when converged, large when under-converged or when the fluctuation field is disturbed."""
+    cell = nh.gallery.random_dense(300, R, phi=0.58, seed=11, periodic=(True, True, True))
+    res = nh.effective_conductivity(cell, glass, helium_1atm_300, walls="none", tol=1e-10)
+    d = res.to_dict()
+    assert d["energy_imbalance"] < 1e-8 and d["energy_imbalance"] == max(d["energy_imbalances"])
+    assert d["energy_imbalance"] != d["residual"] and d["residual"] == max(s.residual for s in res.stats)
+    # the imbalance recomputed by hand from the fluctuation of the z solve
+    u, G = res.units, res.conductance.G
+    on = G > 0
+    r = u.normal[on] * u.distance[on, None]
+    i, j = u.i[on], u.j[on]
+    phi = res.fluctuation[:, 2]
+    Q = G[on] * (-r[:, 2] + phi[i] - phi[j])  # G (T_i - T_j), T = z + phi
+    net = np.bincount(j, Q, cell.n_grains) - np.bincount(i, Q, cell.n_grains)
+    assert d["energy_imbalances"][2] == pytest.approx(np.abs(net).sum() / np.abs(Q).sum(), rel=1e-6, abs=1e-15)
+
+    rough = nh.effective_conductivity(cell, glass, helium_1atm_300, walls="none", tol=1e-2)
+    assert rough.to_dict()["energy_imbalance"] > 1e4 * d["energy_imbalance"]
+    assert rough.to_dict()["energy_imbalance"] > 1e-5
+    # the same solver statistics with a disturbed field: the residual cannot see it, the balance does
+    noise = np.random.default_rng(0).normal(0.0, 1e-3 * R, res.fluctuation.shape)
+    disturbed = dataclasses.replace(res, fluctuation=res.fluctuation + noise).to_dict()
+    assert disturbed["residual"] == d["residual"] and disturbed["energy_imbalance"] > 1e-4
+
+
+@pytest.mark.filterwarnings("ignore::netheat.conductance.AlphaRangeWarning")  # vacuum: lambda = inf, clamped
+def test_periodic_to_dict_says_what_each_key_is(glass):
+    """heat_inflow/outflow are derived for 1 K across the cell; n_floating counts the isolated grains."""
+    pk = nh.gallery.simple_cubic((3, 3, 4), R, gap=-1e-7, periodic=(True, True, True))
+    rad = pk.radii.copy()
+    rad[5] *= 0.99  # in vacuum only overlaps conduct: this grain has no conducting unit
+    pk = pk.replace(radii=rad)
+    res = nh.effective_conductivity(pk, glass, nh.Gas.helium(0.0), walls="none", tol=1e-12)
+    d = res.to_dict()
+    L = pk.box.lengths
+    area = L[0] * L[1]
+    assert d["heat_inflow"] == d["heat_outflow"] == pytest.approx(res.keff * area / L[2], rel=1e-12)
+    assert d["length"] == L[2] and d["area"] == pytest.approx(area) and d["delta_T"] == 1.0
+    assert "derived" in d["keff_note"] and "1 K" in d["keff_note"]
+    assert d["n_floating"] == d["n_isolated"] == 1 and d["n_clusters"] == 2
+    assert d["iterations"] == sum(d["iterations_per_solve"]) and len(d["iterations_per_solve"]) == 3
+    assert d["energy_imbalance"] < 1e-8
+    for key in ("keff_inflow", "keff_gradient", "heat_inflow", "heat_outflow", "n_grains", "n_units",
+                "n_contacts", "n_gaps", "n_wall_units", "n_floating", "solver", "iterations", "energy_imbalance",
+                "seconds", "solve_seconds", "keff_tensor"):
+        assert key in d
+    json.dumps(d)
+    assert "isolated grains 1" in res.summary() and "energy imbalance" in res.summary()
+
+
+def test_periodic_without_a_conducting_path_is_an_error(glass):
+    """A periodic cell in vacuum with gaps only: no unit conducts; keff = 0 is an error, as between walls."""
+    pk = nh.gallery.simple_cubic((3, 3, 3), R, gap=1e-6, periodic=(True, True, True))
+    with pytest.raises(nh.SolverError, match="no conducting path crosses the periodic cell"):
+        nh.effective_conductivity(pk, glass, nh.Gas.helium(0.0), walls="none")
+
+
+def test_periodic_solve_is_scale_free(helium_1atm_300):
+    """keff of the contact-radius model is proportional to k_s: extreme conductances must not overflow the
+    AMG hierarchy of the periodic solve."""
+    pk = nh.gallery.fcc((2, 2, 2), R, gap=-1e-7, jitter=0.002, seed=1, periodic=(True, True, True))
+    K = {}
+    for k_s in (1.0, 1e300):
+        solid = nh.Solid(k=k_s, E=63e9, nu=0.2, molar_mass=0.06)
+        K[k_s] = nh.effective_conductivity(pk, solid, helium_1atm_300, model="contact-radius", walls="none",
+                                           tol=1e-12).keff_tensor
+    assert np.allclose(K[1e300] / 1e300, K[1.0], rtol=1e-9, atol=1e-12 * K[1.0].max())
+
+
+@pytest.mark.parametrize("delta_T", [1e-300, 586.3, 1e300])
+def test_delta_T_must_leave_the_walls_above_0_K_and_apart(delta_T, glass):
+    with pytest.raises(nh.InputError, match="delta_T"):
+        nh.effective_conductivity(nh.gallery.chain(3, R, gap=-1e-7), glass, nh.Gas.helium(1e5, 293.15),
+                                  delta_T=delta_T)

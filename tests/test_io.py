@@ -163,3 +163,134 @@ def test_refuses_to_replace_a_foreign_sidecar(tmp_path):
     with pytest.raises(nh.InputError, match="x.dump.json exists"):
         nh.write_packing(nh.gallery.chain(2, 1e-3), tmp_path / "x.dump")
     assert side.read_text() == "{}" and not (tmp_path / "x.dump").exists()
+
+
+# ---------------------------------------------------------------- issue 11: malformed values, integers, sidecars
+GOOD_ROWS = [(1, 1, 0.0025, 0.0025, 0.0025, 0.001), (2, 1, 0.0025, 0.0025, 0.0075, 0.001),
+             (3, 1, 0.0075, 0.0025, 0.0025, 0.001)]
+
+
+@pytest.mark.parametrize("bad, column", [("1.5e", "x"), ("3x", "x"), ("0.00#25", "x"), ("1,5", "x")])
+def test_malformed_number_names_file_line_column_and_text(tmp_path, bad, column):
+    rows = [list(r) for r in GOOD_ROWS]
+    rows[1][2] = bad
+    p = write_dump_text(tmp_path / "m.dump", rows)
+    with pytest.raises(nh.InputError) as e:
+        nh.read_packing(p)
+    msg = str(e.value)
+    assert e.value.path == str(p) and e.value.line == 11 and e.value.field == column
+    assert f"line 11" in msg and f"({column})" in msg and repr(bad) in msg and "column 3" in msg
+
+
+def test_stray_character_inside_a_line(tmp_path):
+    p = write_dump_text(tmp_path / "s.dump", GOOD_ROWS)
+    lines = p.read_text().split("\n")
+    lines[11] = lines[11].replace(" 0.0025 ", " 0.0025 ~ ", 1)
+    p.write_text("\n".join(lines))
+    with pytest.raises(nh.InputError, match=r"line 12: .*row 3: 7 values, the header names 6 columns") as e:
+        nh.read_packing(p)
+    assert e.value.line == 12
+
+
+@pytest.mark.parametrize("bad", ["inf", "1e300", "nan", "2.5", "1.0", "-3", "0", "99999999999999999999"])
+@pytest.mark.parametrize("column", ["id", "type"])
+def test_integer_columns_are_positive_integers_written_as_integers(tmp_path, bad, column):
+    rows = [list(r) for r in GOOD_ROWS]
+    rows[2][0 if column == "id" else 1] = bad
+    p = write_dump_text(tmp_path / "i.dump", rows)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # no RuntimeWarning from a cast either
+        with pytest.raises(nh.InputError) as e:
+            nh.read_packing(p)
+    assert e.value.line == 12 and e.value.field == column and "np." not in str(e.value)
+
+
+@pytest.mark.parametrize("bad", ["inf", "1e300", "nan", "2.5", "0"])
+def test_data_file_atom_ids_are_integers(tmp_path, bad):
+    pk = nh.gallery.chain(3, 1e-3)
+    p = nh.write_packing(pk, tmp_path / "a.data", density=2500.0)
+    nio.sidecar_path(p).unlink()
+    lines = p.read_text().split("\n")
+    k = next(i for i, ln in enumerate(lines) if ln.startswith("2 1 "))
+    lines[k] = bad + lines[k][1:]
+    p.write_text("\n".join(lines))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        with pytest.raises(nh.InputError) as e:
+            nh.read_packing(p)
+    assert e.value.line == k + 1 and e.value.field == "id"
+
+
+def test_messages_show_plain_values(tmp_path):
+    with pytest.raises(nh.InputError) as e:
+        nh.Packing(np.array([[0, 0, 1e-3]]), np.array([np.float64(-2.5)]))
+    assert "np.float64" not in str(e.value) and "-2.5" in str(e.value) and type(e.value.value) is float
+    with pytest.raises(nh.InputError) as e:
+        nh.Packing(np.array([[0, 0, 1e-3]]), [1e-3], types=np.array([2.5]))
+    assert "np." not in str(e.value) and "2.5" in str(e.value)
+
+
+def test_validation_errors_name_the_file_lines_of_the_grains(tmp_path):
+    rows = [list(r) for r in GOOD_ROWS]
+    rows[2][3] = 0.0026  # grain 3 now overlaps grain 1 deeply
+    rows[2][2] = 0.0030
+    p = write_dump_text(tmp_path / "o.dump", rows, flags="ff ff ff")
+    with pytest.raises(nh.InputError, match=r"overlap.*file lines 10, 12") as e:
+        nh.read_packing(p)
+    assert e.value.line == 10 and set(e.value.ids) == {1, 3}
+
+
+def test_dump_units_and_time_items_and_extra_columns(tmp_path):
+    text = ("ITEM: UNITS\nsi\nITEM: TIME\n0.25\n" + HEADER.format(step=5, n=2, flags="pp pp ff",
+                                                                  cols="element vx id z x y type diameter")
+            + "Fe 0.5 4 0.005 0.001 0.002 2 0.002\nO -1e3 9 0.009 0.004 0.002 1 0.0021\n")
+    p = tmp_path / "u.dump"
+    p.write_text(text * 2)
+    pk = nh.read_packing(p)
+    assert pk.ids.tolist() == [4, 9] and pk.types.tolist() == [2, 1]
+    assert pk.positions[1].tolist() == [0.004, 0.002, 0.009] and pk.radii.tolist() == [0.001, 0.00105]
+    assert nio.dump_frames(p) == [5, 5]
+
+
+def test_sidecar_of_another_version_is_refused(tmp_path):
+    a = nh.gallery.simple_cubic((2, 2, 2), 1e-3).replace(metadata={"E_sim": 63e6})
+    p = nh.write_packing(a, tmp_path / "a.dump")
+    side = nio.sidecar_path(p).read_text()
+    nh.write_packing(nh.gallery.simple_cubic((2, 2, 3), 1e-3), p, overwrite=True)
+    nio.sidecar_path(p).write_text(side)  # as after a kill between the two writes, or an edit of the file
+    with pytest.raises(nh.InputError, match="another version") as e:
+        nh.read_packing(p)
+    assert e.value.path == str(nio.sidecar_path(p))
+    assert nh.read_packing(p, sidecar=False).n_grains == 12
+
+
+@pytest.mark.parametrize("key, value", [("periodic", "ttt"), ("periodic", [1, 0, 0]), ("metadata", [1, 2]),
+                                        ("walls", {"axis": "z"}), ("max_overlap", "0.2"), ("max_overlap", 1.5),
+                                        ("version", 99), ("wals", []), ("container", {"kind": "box"})])
+def test_sidecar_values_of_the_wrong_type_are_refused(tmp_path, key, value):
+    p = nh.write_packing(nh.gallery.simple_cubic((2, 2, 2), 1e-3), tmp_path / "a.dump")
+    sp = nio.sidecar_path(p)
+    d = json.loads(sp.read_text())
+    d[key] = value
+    sp.write_text(json.dumps(d))
+    with pytest.raises(nh.InputError) as e:
+        nh.read_packing(p)
+    assert e.value.path == str(sp) and e.value.field is not None
+
+
+def test_sidecar_json_error_has_its_line(tmp_path):
+    p = nh.write_packing(nh.gallery.simple_cubic((2, 2, 2), 1e-3), tmp_path / "a.dump")
+    sp = nio.sidecar_path(p)
+    lines = sp.read_text().split("\n")
+    lines[3] = lines[3] + " oops"
+    sp.write_text("\n".join(lines))
+    with pytest.raises(nh.InputError, match="not valid JSON") as e:
+        nh.read_packing(p)
+    assert e.value.line == 4
+
+
+def test_metadata_that_json_cannot_hold_is_refused_before_writing(tmp_path):
+    pk = nh.gallery.chain(2, 1e-3).replace(metadata={"solid": {"k_of_T": len}})
+    with pytest.raises(nh.InputError, match=r"metadata.solid.k_of_T"):
+        nh.write_packing(pk, tmp_path / "a.dump")
+    assert not (tmp_path / "a.dump").exists()

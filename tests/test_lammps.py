@@ -25,6 +25,7 @@ from netheat.lammps import (Lammps, LammpsError, compress, contact_radius_scale,
 from netheat.lammps import protocols as P
 from netheat.lammps.protocols import FORCE_TOL
 from netheat.lammps.cli import add_commands
+from netheat.materials import LI4SIO4
 
 D = 2.3e-3
 R_CYL = 6e-3
@@ -319,3 +320,96 @@ def test_bad_stage_arguments_fail_before_lammps(no_lammps, poured, tmp_path):
         with pytest.raises(nh.InputError) as e:
             a.func(a)
         assert e.value.field == field, argv
+
+
+def _deep_overlap_dump(path):
+    """Two grains (r = 1 mm) overlapping by 0.3 r in a box periodic in x and y: beyond the default bound, 0.1 r.
+    Written by hand, without a sidecar, so the file itself sets no bound."""
+    path.write_text("ITEM: TIMESTEP\n0\nITEM: NUMBER OF ATOMS\n2\nITEM: BOX BOUNDS pp pp ff\n"
+                    "0 0.008\n0 0.008\n0 0.01\nITEM: ATOMS id type x y z radius\n"
+                    "1 1 0.003 0.004 0.0015 0.001\n2 1 0.0047 0.004 0.0015 0.001\n")
+    return path
+
+
+def test_stage_max_overlap_reaches_the_reader(no_lammps, tmp_path):
+    """--max-overlap F is the overlap bound of reading the input packing, for vibrate and compress."""
+    src = _deep_overlap_dump(tmp_path / "deep.dump")
+    with pytest.raises(nh.InputError, match="overlap"):
+        nh.read_packing(src)
+    for stage in ("vibrate", "compress"):
+        argv = ["pack", stage, str(src), "--solid", "glass", "--out", str(tmp_path / f"{stage}.dump"), "--quiet"]
+        a = _parser().parse_args(argv)
+        assert a.max_overlap is None
+        with pytest.raises(nh.InputError, match="overlap"):  # the default bound refuses the file
+            a.func(a)
+        a = _parser().parse_args(argv + ["--max-overlap", "0.5"])
+        assert a.max_overlap == 0.5
+        with pytest.raises(AssertionError, match="LAMMPS was started"):  # read with the bound: on to LAMMPS
+            a.func(a)
+
+
+@pytest.mark.parametrize("value", ["-0.2", "0", "nan", "inf"])
+def test_bad_max_overlap_fails_before_lammps(no_lammps, tmp_path, value):
+    src = _deep_overlap_dump(tmp_path / "deep.dump")
+    for stage in ("vibrate", "compress"):
+        a = _parser().parse_args(["pack", stage, str(src), f"--max-overlap={value}", "--solid", "glass",
+                                  "--out", str(tmp_path / f"{stage}.dump"), "--quiet"])
+        with pytest.raises(nh.InputError) as e:
+            a.func(a)
+        assert e.value.field == "max_overlap", (stage, value)
+        assert "max_overlap" in str(e.value)
+
+
+# ---------------------------------------------------------------------------------------------------- k(T)
+def test_li4sio4_pour_keeps_k_of_T_into_the_next_stage(tmp_path):
+    """A bed poured with Li4SiO4 and vibrated without naming the solid (it comes from the metadata) still has
+    the Li4SiO4 k(T). (The former 5-field record gave k = 2.566 W/m/K, its 20 C value, at 500 C.)"""
+    res = pour(40, D, cylinder=3e-3, seed=3, solid=LI4SIO4, out=tmp_path / "li.dump", progress=False)
+    vib = vibrate(res.path, periods=1, settle=False, out=tmp_path / "li_vib.dump", progress=False)
+    for path in (res.path, vib.path):
+        solid = P._solid_of(nh.read_packing(path), None)
+        assert solid.at(773.15).k == LI4SIO4.at(773.15).k
+        assert solid == LI4SIO4 and solid.heat_capacity == LI4SIO4.heat_capacity
+    assert vib.packing.metadata["E_real"] == LI4SIO4.E
+
+
+# ---------------------------------------------------------------------------------------------------- libmpi
+def _clean_env():
+    """A minimal environment: no LD_LIBRARY_PATH, LD_PRELOAD or NETHEAT_LIBMPI."""
+    env = {k: os.environ[k] for k in ("PATH", "HOME", "LANG", "TMPDIR") if k in os.environ}
+    assert not any(k.startswith("LD_") for k in env)
+    return env
+
+
+def test_importing_netheat_lammps_makes_the_lammps_module_usable():
+    """``import netheat.lammps, lammps`` then ``lammps.lammps()``: liblammps.so finds libmpi.so.12 because the
+    import loaded it (before, this failed with OSError: libmpi.so.12: cannot open shared object file)."""
+    code = ("import netheat.lammps, lammps; l = lammps.lammps(cmdargs=['-nocite','-log','none','-screen','none']); "
+            "print(l.version()); l.close()")
+    p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120, env=_clean_env(),
+                       cwd=os.path.dirname(__file__))
+    assert p.returncode == 0, p.stderr[-2000:]
+    assert int(p.stdout.split()[-1]) > 20200000
+
+
+_NO_LIBMPI = """
+import pathlib
+is_file = pathlib.Path.is_file
+pathlib.Path.is_file = lambda self: False if self.name == "libmpi.so.12" else is_file(self)  # hide every copy
+import netheat.lammps                                                            # must not fail
+from netheat.lammps import Lammps, LammpsError
+try:
+    Lammps(pathlib.Path(__import__("tempfile").mkdtemp()) / "log.lammps")
+except LammpsError as exc:
+    print("LammpsError:", str(exc).splitlines()[0])
+"""
+
+
+def test_without_libmpi_the_import_works_and_lammps_says_why():
+    p = subprocess.run([sys.executable, "-c", _NO_LIBMPI], capture_output=True, text=True, timeout=120,
+                       env=_clean_env(), cwd=os.path.dirname(__file__))
+    assert p.returncode == 0, p.stderr[-2000:]
+    line = p.stdout.strip()
+    assert line.startswith("LammpsError:"), line
+    assert "libmpi.so.12" in line and "pip install mpich" in line and "NETHEAT_LIBMPI" in line
+    assert "import netheat.lammps" in line  # the kept error: the import could not load it either

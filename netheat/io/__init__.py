@@ -9,7 +9,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from ..errors import InputError
-from ._common import atomic_write_text, check_writable, read_sidecar, sidecar_path, write_sidecar
+from ._common import atomic_write_bytes, atomic_write_text, check_writable, read_sidecar, sidecar_path, write_sidecar
 from .lammps_data import read_data, write_data
 from .lammps_dump import dump_frames, format_dump, read_dump, write_dump
 from .mdanalysis import Float32Warning, read_mdanalysis
@@ -34,14 +34,14 @@ def sniff_format(path) -> str:
         raise InputError("no such file", field="path", path=p) from None
     except (OSError, UnicodeDecodeError):
         return "mdanalysis"
-    if first.startswith("ITEM: TIMESTEP"):
+    if first.startswith("ITEM:"):  # TIMESTEP, or UNITS / TIME with dump_modify units yes / time yes
         return "dump"
     if "atoms" in second and "LAMMPS" in first.upper():
         return "data"
     return "mdanalysis"
 
 
-def read_packing(path, format=None, frame=-1, max_overlap=None, **kwargs):
+def read_packing(path, format=None, frame=-1, max_overlap=None, sidecar=True, **kwargs):
     """Read a packing file.
 
     Parameters
@@ -53,6 +53,9 @@ def read_packing(path, format=None, frame=-1, max_overlap=None, **kwargs):
         Dump frame (default the last).
     max_overlap : float, optional
         Overlap bound for :class:`~netheat.Packing` validation.
+    sidecar : bool
+        Use the JSON sidecar ``PATH.json`` of a LAMMPS dump or data file if there is one (default; it must
+        describe this very file). ``False`` reads the file alone.
     **kwargs
         Passed to the MDAnalysis reader (``radius``, ``length_scale``, ``periodic``).
 
@@ -65,9 +68,9 @@ def read_packing(path, format=None, frame=-1, max_overlap=None, **kwargs):
     """
     fmt = format or sniff_format(path)
     if fmt == "dump":
-        return read_dump(path, frame=frame, max_overlap=max_overlap)
+        return read_dump(path, frame=frame, max_overlap=max_overlap, sidecar=sidecar)
     if fmt == "data":
-        return read_data(path, periodic=kwargs.pop("periodic", None), max_overlap=max_overlap)
+        return read_data(path, periodic=kwargs.pop("periodic", None), max_overlap=max_overlap, sidecar=sidecar)
     return read_mdanalysis(path, format=None if fmt == "mdanalysis" else fmt, max_overlap=max_overlap, **kwargs)
 
 
@@ -84,4 +87,4 @@ def write_packing(packing, path, overwrite=False, **kwargs):
 
 __all__ = ["read_packing", "write_packing", "read_dump", "write_dump", "read_data", "write_data",
            "read_mdanalysis", "dump_frames", "format_dump", "sniff_format", "sidecar_path", "read_sidecar",
-           "write_sidecar", "atomic_write_text", "check_writable", "Float32Warning"]
+           "write_sidecar", "atomic_write_text", "atomic_write_bytes", "check_writable", "Float32Warning"]

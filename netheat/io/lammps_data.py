@@ -13,14 +13,22 @@ import numpy as np
 
 from ..errors import InputError
 from ..packing import Box, Packing
-from ._common import atomic_write_text, check_writable, read_sidecar, write_sidecar
+from ._common import grain_lines, read_bytes, read_sidecar, write_pair
+from ._table import _FLOAT, _INT, parse_table, row_line
 
 _SECTIONS = ("Atoms", "Velocities", "Masses", "Ellipsoids", "Lines", "Triangles", "Bodies", "Bonds", "Angles",
              "Dihedrals", "Impropers", "Pair Coeffs", "PairIJ Coeffs")
 
 
-def read_data(path, periodic=None, max_overlap=None) -> Packing:
+_SECTION_RE = re.compile(r"(?:%s)\Z" % "|".join(re.escape(k) for k in _SECTIONS))
+
+
+def read_data(path, periodic=None, max_overlap=None, sidecar: bool = True) -> Packing:
     """Read a LAMMPS data file (``atom_style sphere``) as a float64 :class:`~netheat.Packing`.
+
+    Reads what ``write_data`` writes after a granular run: the header (``N atoms``, box bounds), ``Atoms #
+    sphere`` rows ``id type diameter density x y z`` with or without image flags ``ix iy iz``, and any other
+    sections (Velocities, Masses, ...), which are skipped.
 
     Parameters
     ----------
@@ -29,6 +37,15 @@ def read_data(path, periodic=None, max_overlap=None) -> Packing:
         Boundary flags (a data file does not store them). Default: the sidecar's, else non-periodic.
     max_overlap : float, optional
         Overlap bound passed to :class:`~netheat.Packing`.
+    sidecar : bool
+        Read ``PATH.json`` if it exists (default); its recorded size and CRC-32 must match the file.
+
+    Raises
+    ------
+    InputError
+        With the file and line: a malformed header or box, a triclinic box, another atom style, a value that
+        is not a number, an id or type that is not a positive integer, a row count other than the header's,
+        grains that fail :class:`~netheat.Packing` validation, or a sidecar of another version of the file.
 
     Examples
     --------
@@ -38,83 +55,78 @@ def read_data(path, periodic=None, max_overlap=None) -> Packing:
     >>> float(nh.io.read_data(p).radii[0])
     0.001
     """
-    try:
-        text = open(path).read()
-    except FileNotFoundError:
-        raise InputError("no such file", field="path", path=path) from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise InputError(f"cannot read: {exc}", field="path", path=path) from None
-    lines = text.splitlines()
+    raw, text = read_bytes(path)
+    lines = text.split("\n")
     n = None
     bounds = {}
     start = None
     style = None
-    for k, raw in enumerate(lines[1:], start=1):
-        ln = raw.split("#", 1)[0].strip()
+    for k, full in enumerate(lines[1:], start=1):
+        ln = full.split("#", 1)[0].strip()
         if not ln:
             continue
-        m = re.fullmatch(r"(\d+)\s+atoms", ln)
+        if re.search(r"\bxy\s+xz\s+yz\b", ln) or re.search(r"\b[abc]vec\b", ln):
+            raise InputError("triclinic boxes are not supported; netheat needs an orthogonal box", field="xy xz yz",
+                             value=ln[:80], path=path, line=k + 1)
+        m = re.fullmatch(r"(\S+)\s+atoms", ln)
         if m:
+            if not _INT.match(m.group(1)) or int(m.group(1)) < 1:
+                raise InputError(f"the atom count must be a positive integer, got {m.group(1)[:80]!r}",
+                                 field="atoms", value=m.group(1)[:80], path=path, line=k + 1)
+            if n is not None:
+                raise InputError("the header gives the atom count twice", field="atoms", path=path, line=k + 1)
             n = int(m.group(1))
             continue
         m = re.fullmatch(r"(\S+)\s+(\S+)\s+([xyz])lo\s+[xyz]hi", ln)
         if m:
-            bounds["xyz".index(m.group(3))] = (float(m.group(1)), float(m.group(2)))
+            if not (_FLOAT.match(m.group(1)) and _FLOAT.match(m.group(2))):
+                raise InputError(f"box bounds must be two numbers, got {ln[:80]!r}", field=f"{m.group(3)}lo "
+                                 f"{m.group(3)}hi", value=ln[:80], path=path, line=k + 1)
+            bounds["xyz".index(m.group(3))] = (float(m.group(1)), float(m.group(2)), k + 1)
             continue
-        if re.search(r"xy\s+xz\s+yz", ln):
-            raise InputError("triclinic boxes are not supported", field="xy xz yz", path=path)
         if ln == "Atoms":
             start = k + 1
-            style = raw.split("#", 1)[1].strip() if "#" in raw else None
+            style = full.split("#", 1)[1].strip() if "#" in full else None
             break
     if n is None:
-        raise InputError("no 'N atoms' line in the header", field="atoms", path=path)
+        raise InputError("no 'N atoms' line in the header", field="atoms", path=path, line=1)
     if len(bounds) != 3:
         raise InputError(f"box bounds missing for axes {[a for a in 'xyz' if 'xyz'.index(a) not in bounds]}",
-                         field="xlo xhi", path=path)
+                         field="xlo xhi", path=path, line=1)
     if start is None:
-        raise InputError("no 'Atoms' section", field="Atoms", path=path)
+        raise InputError("no 'Atoms' section", field="Atoms", path=path, line=len(lines))
     if style not in (None, "sphere"):
         raise InputError(f"atom style {style!r} is not supported; need 'Atoms # sphere' "
-                         "(id type diameter density x y z)", field="Atoms", value=style, path=path)
-    rows = []
-    k = start
-    while k < len(lines) and len(rows) < n:
-        ln = lines[k].split("#", 1)[0].strip()
-        k += 1
-        if not ln:
-            continue
-        if ln in _SECTIONS:
-            break
-        rows.append(ln)
-    if len(rows) != n:
-        raise InputError(f"the header promises {n} atoms, the Atoms section has {len(rows)} (truncated file?)",
-                         field="Atoms", value=len(rows), path=path)
-    ncol = {len(r.split()) for r in rows}
-    if not ncol <= {7, 10}:
-        bad = next(i for i, r in enumerate(rows) if len(r.split()) not in (7, 10))
-        raise InputError(f"Atoms line {bad + 1} has {len(rows[bad].split())} fields; atom_style sphere needs "
-                         "7 (id type diameter density x y z) or 10 (with image flags)", field="Atoms",
-                         value=rows[bad], path=path)
-    try:
-        table = np.array([r.split()[:7] for r in rows], dtype=np.float64)
-    except ValueError as exc:
-        raise InputError(f"non-numeric value in the Atoms section: {exc}", field="Atoms", path=path) from None
-    side = read_sidecar(path) or {}
+                         "(id type diameter density x y z)", field="Atoms", value=style, path=path, line=start)
+    stop = start
+    while stop < len(lines) and not _SECTION_RE.match(lines[stop].split("#", 1)[0].strip()):
+        stop += 1
+    rows = [ln.split("#", 1)[0] for ln in lines[start:stop]]
+    first = next((r.split() for r in rows if r.strip()), [])
+    names = ["id", "type", "diameter", "density", "x", "y", "z"] + (["ix", "iy", "iz"] if len(first) == 10 else [])
+    table = parse_table(rows, names, path=path, first_line=start + 1, where="Atoms # sphere", expected_rows=n,
+                         rows_are="atoms")
+    side = (read_sidecar(path, data=raw) if sidecar else None) or {}
     if periodic is None:
         periodic = side.get("periodic") or (False, False, False)
     lo = np.array([bounds[a][0] for a in range(3)])
     hi = np.array([bounds[a][1] for a in range(3)])
+    try:
+        box = Box(lo, hi, periodic)
+    except InputError as exc:
+        raise InputError(exc.message, field="xlo xhi", value=exc.value, path=path, line=bounds[0][2]) from None
     meta = dict(side.get("metadata", {}))
-    dens = np.unique(table[:, 3])
+    dens = np.unique(table["density"])
     meta.setdefault("density", float(dens[0]) if dens.size == 1 else dens.tolist())
     kw = {}
     mo = max_overlap if max_overlap is not None else side.get("max_overlap")
     if mo is not None:
         kw["max_overlap"] = mo
-    return Packing(table[:, 4:7], table[:, 2] / 2.0, box=Box(lo, hi, periodic), ids=table[:, 0].astype(np.int64),
-                   types=table[:, 1].astype(np.int64), container=side.get("container"), walls=side.get("walls", ()),
-                   metadata=meta, source=str(path), **kw)
+    pos = np.column_stack([table["x"], table["y"], table["z"]])
+    with grain_lines(table["id"], lambda row: row_line(rows, row, start + 1), path, start):
+        return Packing(pos, table["diameter"] / 2.0, box=box, ids=table["id"], types=table["type"],
+                       container=side.get("container"), walls=side.get("walls", ()), metadata=meta,
+                       source=str(path), **kw)
 
 
 def write_data(packing, path, density=None, overwrite: bool = False):
@@ -128,10 +140,13 @@ def write_data(packing, path, density=None, overwrite: bool = False):
     """
     if density is None:
         density = packing.metadata.get("density")
-    if density is None or np.ndim(density) != 0 or not float(density) > 0:
+    try:
+        ok = np.ndim(density) == 0 and float(density) > 0 and np.isfinite(float(density))
+    except (TypeError, ValueError):
+        ok = False
+    if not ok:
         raise InputError(f"write_data needs one positive grain density [kg/m^3], got {density!r}",
                          field="density", value=density)
-    check_writable(path, overwrite)
     b = packing.box
     buf = io.StringIO()
     buf.write("LAMMPS data file written by netheat (atom_style sphere)\n\n")
@@ -142,6 +157,4 @@ def write_data(packing, path, density=None, overwrite: bool = False):
     data = np.column_stack([packing.ids, packing.types, 2.0 * packing.radii,
                             np.full(packing.n_grains, float(density)), packing.positions])
     np.savetxt(buf, data, fmt=["%d", "%d", "%.17g", "%.17g", "%.17g", "%.17g", "%.17g"])
-    p = atomic_write_text(path, buf.getvalue(), overwrite)
-    write_sidecar(packing, p, overwrite=True)
-    return p
+    return write_pair(packing, path, buf.getvalue(), overwrite)

@@ -1,119 +1,184 @@
 """LAMMPS text dumps (``dump custom``): an own float64 parser and a lossless writer.
 
-Reads ``ITEM: ATOMS id type x y z radius`` (or ``diameter``; ``xu``/``xs`` coordinates) in any column order,
-the boundary flags of ``ITEM: BOX BOUNDS``, and several frames (the last by default).
+Reads ``ITEM: ATOMS id type x y z radius`` (or ``diameter``; ``xu``/``xs``/``xsu`` coordinates) in any column
+order with any extra columns, the boundary flags of ``ITEM: BOX BOUNDS``, ``ITEM: UNITS``/``TIME``, and several
+frames (the last by default). Every malformed value is an :class:`~netheat.InputError` with its file line.
 """
 
 from __future__ import annotations
 
+import functools
 import io
-import warnings
+import re
+from dataclasses import dataclass
 
 import numpy as np
 
 from ..errors import InputError
 from ..packing import Box, Packing
-from ._common import atomic_write_text, check_writable, read_sidecar, write_sidecar
+from ._common import grain_lines, read_bytes, read_sidecar, sidecar_path, write_pair
+from ._table import _FLOAT, _INT, parse_table, row_line
 
 
-def _frame_offsets(text: str) -> list[int]:
-    offs = []
-    start = 0
-    key = "ITEM: TIMESTEP"
-    while True:
-        k = text.find(key, start)
-        if k < 0:
-            return offs
-        offs.append(k)
-        start = k + len(key)
+_ITEM = re.compile(r"^ITEM: ?(.*?)[ \t\r]*$", re.MULTILINE)
+_BOUNDARY_FLAGS = {"pp", "ff", "fs", "fm", "sf", "ss", "sm", "mf", "ms", "mm"}
+_FRAME_ITEMS = ("TIMESTEP", "NUMBER OF ATOMS", "BOX BOUNDS", "ATOMS")
 
 
-def _parse_frame(frame: str, path, fno: int):
-    head = frame.split("ITEM: ATOMS", 1)
-    if len(head) != 2:
-        raise InputError(f"frame {fno}: no 'ITEM: ATOMS' section (truncated file?)", field="ITEM: ATOMS", path=path)
-    header, atoms = head
-    hl = [ln.strip() for ln in header.strip().splitlines()]
-    try:
-        step = int(hl[hl.index("ITEM: TIMESTEP") + 1])
-        n = int(hl[hl.index("ITEM: NUMBER OF ATOMS") + 1])
-    except (ValueError, IndexError):
-        raise InputError(f"frame {fno}: missing or malformed TIMESTEP / NUMBER OF ATOMS", field="header",
-                         path=path) from None
-    bb = [k for k, ln in enumerate(hl) if ln.startswith("ITEM: BOX BOUNDS")]
-    if not bb:
-        raise InputError(f"frame {fno}: no 'ITEM: BOX BOUNDS'", field="BOX BOUNDS", path=path)
-    flags = hl[bb[0]].split()[3:]
-    if any(f in ("xy", "xz", "yz") for f in flags):
-        raise InputError(f"frame {fno}: triclinic boxes are not supported", field="BOX BOUNDS", value=flags,
-                         path=path)
-    if len(flags) != 3:
-        raise InputError(f"frame {fno}: BOX BOUNDS needs three boundary flags (e.g. 'pp pp ff'), got {flags}",
-                         field="BOX BOUNDS", value=flags, path=path)
-    try:
-        bounds = np.array([[float(v) for v in hl[bb[0] + 1 + a].split()[:2]] for a in range(3)])
-    except (ValueError, IndexError):
-        raise InputError(f"frame {fno}: malformed BOX BOUNDS lines", field="BOX BOUNDS", path=path) from None
+@dataclass
+class _Item:
+    name: str  # e.g. "BOX BOUNDS"
+    args: list  # the words after the name on the ITEM line
+    line: int  # 1-based file line of the ITEM line
+    start: int  # text offset of the first content line
+    end: int  # text offset where the content ends
+
+
+def _items(text: str) -> list:
+    """Every ``ITEM:`` section of a dump, in order."""
+    found = list(_ITEM.finditer(text))
+    items, nl, last = [], 0, 0
+    for k, m in enumerate(found):
+        nl += text.count("\n", last, m.start())
+        last = m.start()
+        words = m.group(1).split()
+        name = next((n for n in ("NUMBER OF ATOMS", "BOX BOUNDS") if m.group(1).startswith(n)), None)
+        if name is None:
+            name, args = (words[0] if words else ""), words[1:]
+        else:
+            args = m.group(1)[len(name):].split()
+        start = m.end() + 1
+        end = found[k + 1].start() if k + 1 < len(found) else len(text)
+        items.append(_Item(name, args, nl + 1, min(start, end), end))
+    return items
+
+
+def _frames(text: str, path) -> list:
+    """Group the ITEM sections into frames: dicts name -> _Item (a frame starts at TIMESTEP, or at the UNITS or
+    TIME item before it)."""
+    frames = []
+    for it in _items(text):
+        if it.name not in _FRAME_ITEMS + ("UNITS", "TIME"):
+            raise InputError(f"ITEM: {it.name} {' '.join(it.args)} is not an item of a per-atom dump (expected one "
+                             f"of TIMESTEP, NUMBER OF ATOMS, BOX BOUNDS, ATOMS, UNITS, TIME)", field="ITEM",
+                             value=it.name, path=path, line=it.line)
+        cur = frames[-1] if frames else None
+        new = cur is None or (it.name in ("TIMESTEP", "UNITS", "TIME") and "TIMESTEP" in cur) \
+            or (it.name in ("UNITS", "TIME") and it.name in cur)
+        if new:
+            cur = {}
+            frames.append(cur)
+        if it.name in cur:
+            raise InputError(f"frame {len(frames) - 1}: ITEM: {it.name} appears twice", field=it.name,
+                             path=path, line=it.line)
+        cur[it.name] = it
+    return frames
+
+
+def _content(text, it: _Item, nlines: int, path, fno: int) -> list:
+    """The ``nlines`` non-blank lines of an item (exactly), as (file line, text) pairs."""
+    raw = text[it.start:it.end].split("\n")
+    rows = [(it.line + 1 + k, ln.strip()) for k, ln in enumerate(raw) if ln.strip()]
+    if len(rows) != nlines:
+        line = rows[nlines][0] if len(rows) > nlines else it.line + len(raw)
+        raise InputError(f"frame {fno}: ITEM: {it.name} needs {nlines} line(s) of values, found {len(rows)}",
+                         field=it.name, value=len(rows), path=path, line=line)
+    return rows
+
+
+def _header_int(text, it, path, fno, minimum):
+    (line, tok), = _content(text, it, 1, path, fno)
+    if not _INT.match(tok) or int(tok) < minimum:
+        raise InputError(f"frame {fno}: ITEM: {it.name} must be an integer >= {minimum} written without a "
+                         f"decimal point or exponent, got {tok[:80]!r}", field=it.name, value=tok[:80], path=path,
+                         line=line)
+    return int(tok)
+
+
+def _parse_frame(text: str, frame: dict, path, fno: int):
+    """Header and atom table of one frame: (step, bounds (3, 2), periodic, atoms header line, columns)."""
+    missing = [n for n in _FRAME_ITEMS if n not in frame]
+    if missing:
+        line = max(it.line for it in frame.values())
+        raise InputError(f"frame {fno}: no ITEM: {', '.join(missing)} (truncated file?)", field=missing[0],
+                         path=path, line=line)
+    step = _header_int(text, frame["TIMESTEP"], path, fno, 0)
+    n = _header_int(text, frame["NUMBER OF ATOMS"], path, fno, 1)
+    bb = frame["BOX BOUNDS"]
+    flags = bb.args
+    if any(f in ("xy", "xz", "yz", "abc", "origin") for f in flags):
+        raise InputError(f"frame {fno}: triclinic boxes are not supported (BOX BOUNDS {' '.join(flags)}); "
+                         "netheat needs an orthogonal box", field="BOX BOUNDS", value=" ".join(flags), path=path,
+                         line=bb.line)
+    if len(flags) != 3 or any(f not in _BOUNDARY_FLAGS for f in flags):
+        raise InputError(f"frame {fno}: BOX BOUNDS needs three LAMMPS boundary flags (pp, ff, fs, fm, ss, sm, "
+                         f"...), got {' '.join(flags)!r}", field="BOX BOUNDS", value=" ".join(flags), path=path,
+                         line=bb.line)
+    bounds = np.zeros((3, 2))
+    for a, (line, ln) in enumerate(_content(text, bb, 3, path, fno)):
+        toks = ln.split()
+        if len(toks) != 2 or not all(_FLOAT.match(t) for t in toks):
+            raise InputError(f"frame {fno}: BOX BOUNDS line for {'xyz'[a]} must be two numbers 'lo hi', got "
+                             f"{ln[:80]!r}", field="BOX BOUNDS", value=ln[:80], path=path, line=line)
+        bounds[a] = [float(t) for t in toks]
+        if not (np.all(np.isfinite(bounds[a])) and bounds[a, 1] > bounds[a, 0]):
+            raise InputError(f"frame {fno}: BOX BOUNDS for {'xyz'[a]} must be finite with lo < hi, got {ln[:80]!r}",
+                             field="BOX BOUNDS", value=ln[:80], path=path, line=line)
     periodic = tuple(f == "pp" for f in flags)
-
-    first_nl = atoms.find("\n")
-    cols = atoms[:first_nl if first_nl >= 0 else len(atoms)].split()
-    body = atoms[first_nl + 1:] if first_nl >= 0 else ""
-    if n == 0:
-        raise InputError(f"frame {fno} (step {step}) has no atoms", field="NUMBER OF ATOMS", value=0, path=path)
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        vals = np.fromstring(body, dtype=np.float64, sep=" ") if body.strip() else np.zeros(0)
-    ncol = len(cols)
-    if vals.size != n * ncol:
-        nlines = len([ln for ln in body.splitlines() if ln.strip()])
-        raise InputError(
-            f"frame {fno} (step {step}): expected {n} atom lines of {ncol} numbers ({' '.join(cols)}), "
-            f"read {vals.size} numbers on {nlines} lines (truncated file or a non-numeric value)",
-            field="ITEM: ATOMS", value=vals.size, path=path)
-    table = vals.reshape(n, ncol)
-    return step, bounds, periodic, cols, table
+    at = frame["ATOMS"]
+    table = parse_table(text[at.start:at.end].split("\n"), at.args, path=path, first_line=at.line + 1,
+                        where=f"frame {fno} (step {step}), ITEM: ATOMS {' '.join(at.args)}", expected_rows=n,
+                        rows_are="atoms")
+    return step, bounds, periodic, at, table
 
 
-def _column(cols, table, names, path, what, required=True):
+def _column(table, names, path, what, at: _Item, required=True):
     for nm in names:
-        if nm in cols:
-            return nm, table[:, cols.index(nm)]
+        if nm in table:
+            return nm, table[nm]
     if required:
-        raise InputError(f"missing column {what}: need one of {', '.join(names)}; the file has {' '.join(cols)}",
-                         field=what, path=path)
+        raise InputError(f"missing column {what}: need one of {', '.join(names)}; the file has "
+                         f"{' '.join(at.args)}", field=what, path=path, line=at.line)
     return None, None
 
 
 def dump_frames(path) -> list[int]:
-    """Timesteps of every frame of a dump file."""
-    text = _read_text(path)
-    return [_parse_frame(text[o:e], path, k)[0]
-            for k, (o, e) in enumerate(zip(_frame_offsets(text), _frame_offsets(text)[1:] + [len(text)]))]
+    """Timesteps of every frame of a dump file.
+
+    Examples
+    --------
+    >>> import tempfile, os, netheat as nh
+    >>> p = nh.write_packing(nh.gallery.chain(2, 1e-3), os.path.join(tempfile.mkdtemp(), "c.dump"))
+    >>> dump_frames(p)
+    [0]
+    """
+    _, text = read_bytes(path)
+    fr = _frames(text, path)
+    return [_header_int(text, f["TIMESTEP"], path, k, 0) if "TIMESTEP" in f else None for k, f in enumerate(fr)]
 
 
-def _read_text(path) -> str:
-    try:
-        with open(path, "r") as fh:
-            return fh.read()
-    except FileNotFoundError:
-        raise InputError("no such file", field="path", path=path) from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise InputError(f"cannot read: {exc}", field="path", path=path) from None
-
-
-def read_dump(path, frame: int = -1, max_overlap=None) -> Packing:
+def read_dump(path, frame: int = -1, max_overlap=None, sidecar: bool = True) -> Packing:
     """Read one frame of a LAMMPS text dump as a float64 :class:`~netheat.Packing`.
 
     Parameters
     ----------
     path : str or Path
         The dump file. A sidecar ``PATH.json`` (written by :func:`write_dump`) adds the container, walls and
-        metadata.
+        metadata; it must describe this very file (its size and CRC-32 are checked).
     frame : int
         Frame index; negative counts from the end (default: the last frame).
     max_overlap : float, optional
         Overlap bound passed to :class:`~netheat.Packing` (default: the sidecar's value, else the default).
+    sidecar : bool
+        Read ``PATH.json`` if it exists (default). ``False`` reads the dump alone.
+
+    Raises
+    ------
+    InputError
+        With the file and line: anything that is not a well-formed orthogonal LAMMPS per-atom dump (a value
+        that is not a number, an id or type that is not a positive integer, a wrong number of values or rows, a
+        triclinic box, missing columns), grains that fail :class:`~netheat.Packing` validation (the message
+        gives their ids and lines), or a sidecar that belongs to another version of the file.
 
     Examples
     --------
@@ -124,41 +189,48 @@ def read_dump(path, frame: int = -1, max_overlap=None) -> Packing:
     >>> nh.read_packing(os.path.join(d, "sc.dump")).n_grains
     8
     """
-    text = _read_text(path)
-    offs = _frame_offsets(text)
-    if not offs:
-        raise InputError("not a LAMMPS dump: no 'ITEM: TIMESTEP' line", field="format", path=path)
-    ends = offs[1:] + [len(text)]
-    nf = len(offs)
-    k = frame if frame >= 0 else nf + frame
+    raw, text = read_bytes(path)
+    frames = _frames(text, path)
+    if not frames:
+        raise InputError("not a LAMMPS dump: no 'ITEM: TIMESTEP' line", field="format", path=path, line=1)
+    nf = len(frames)
+    if isinstance(frame, bool) or not isinstance(frame, (int, np.integer)):
+        raise InputError(f"frame must be an integer, got {frame!r}", field="frame", value=str(frame), path=path)
+    k = int(frame) if frame >= 0 else nf + int(frame)
     if not 0 <= k < nf:
-        raise InputError(f"frame {frame} does not exist; the file has {nf} frame(s)", field="frame", value=frame,
-                         path=path)
-    step, bounds, periodic, cols, table = _parse_frame(text[offs[k]:ends[k]], path, k)
-    _, ids = _column(cols, table, ["id"], path, "id")
-    _, types = _column(cols, table, ["type"], path, "type", required=False)
+        last = min(it.line for it in frames[-1].values())
+        raise InputError(f"frame {frame} does not exist; the file has {nf} frame(s), the last starting here",
+                         field="frame", value=int(frame), path=path, line=last)
+    step, bounds, periodic, at, table = _parse_frame(text, frames[k], path, k)
+    _, ids = _column(table, ["id"], path, "id", at)
+    _, types = _column(table, ["type"], path, "type", at, required=False)
     lo, hi = bounds[:, 0], bounds[:, 1]
-    pos = np.empty((table.shape[0], 3))
+    pos = np.empty((ids.shape[0], 3))
     for a, ax in enumerate("xyz"):
-        nm, v = _column(cols, table, [ax, ax + "u", ax + "s", ax + "su"], path, ax)
+        nm, v = _column(table, [ax, ax + "u", ax + "s", ax + "su"], path, ax, at)
         pos[:, a] = lo[a] + v * (hi[a] - lo[a]) if nm.endswith("s") or nm.endswith("su") else v
-    nm, r = _column(cols, table, ["radius", "diameter"], path, "radius")
-    radii = r / 2.0 if nm == "diameter" else r.copy()
-    for name, v in (("id", ids), ("type", types)):
-        if v is not None and np.any(v != np.round(v)):
-            i = np.flatnonzero(v != np.round(v))[0]
-            raise InputError(f"column {name} must hold integers; line {i + 1} of frame {k} has {v[i]!r}",
-                             field=name, value=float(v[i]), path=path)
-    side = read_sidecar(path) or {}
+    nm, r = _column(table, ["radius", "diameter"], path, "radius", at)
+    radii = r / 2.0 if nm == "diameter" else r
+    try:
+        box = Box(lo, hi, periodic)
+    except InputError as exc:
+        raise InputError(f"frame {k}: {exc.message}", field="BOX BOUNDS", value=exc.value, path=path,
+                         line=frames[k]["BOX BOUNDS"].line) from None
+    side = (read_sidecar(path, data=raw) if sidecar else None) or {}
+    if side.get("periodic") is not None and tuple(side["periodic"]) != periodic:
+        raise InputError(f"the sidecar's periodic flags {side['periodic']} disagree with BOX BOUNDS "
+                         f"{' '.join(frames[k]['BOX BOUNDS'].args)}", field="periodic", value=side["periodic"],
+                         path=sidecar_path(path))
     kw = {}
     mo = max_overlap if max_overlap is not None else side.get("max_overlap")
     if mo is not None:
         kw["max_overlap"] = mo
     meta = dict(side.get("metadata", {}))
     meta.setdefault("timestep", step)
-    return Packing(pos, radii, box=Box(lo, hi, periodic), ids=ids.astype(np.int64),
-                   types=None if types is None else types.astype(np.int64), container=side.get("container"),
-                   walls=side.get("walls", ()), metadata=meta, source=str(path), **kw)
+    body = functools.lru_cache(maxsize=1)(lambda: text[at.start:at.end].split("\n"))
+    with grain_lines(ids, lambda row: row_line(body(), row, at.line + 1), path, at.line):
+        return Packing(pos, radii, box=box, ids=ids, types=types, container=side.get("container"),
+                       walls=side.get("walls", ()), metadata=meta, source=str(path), **kw)
 
 
 def format_dump(packing, timestep: int = 0, extra: dict | None = None) -> str:
@@ -210,8 +282,4 @@ def write_dump(packing, path, overwrite: bool = False, timestep: int | None = No
     'a.dump'
     """
     step = packing.metadata.get("timestep", 0) if timestep is None else timestep
-    check_writable(path, overwrite)
-    text = format_dump(packing, step, extra)
-    p = atomic_write_text(path, text, overwrite)
-    write_sidecar(packing, p, overwrite=True)
-    return p
+    return write_pair(packing, path, format_dump(packing, step, extra), overwrite)

@@ -1,11 +1,17 @@
 """Packings from LAMMPS: pour, vibrate and compress with the GRANULAR package (paper Sec. 4.1-4.2).
 
-``netheat.lammps`` preloads ``libmpi.so.12`` from the mpich wheel, runs the parameterised scripts of
-``lammps_inputs/`` with the log in a file, checkpoints long runs, and writes every result through
-:func:`netheat.write_packing`. A softened Young's modulus buys time steps; the packing's metadata records it
-(``E_sim``, ``nu_sim``) beside the real one (``E_real``, ``nu_real``) and the Hertz factor
-``contact_radius_scale`` = (E*_sim / E*_real)^(1/3) by which a contact radius measured in the packing must be
-multiplied at the same force.
+``netheat.lammps`` runs the parameterised scripts of ``lammps_inputs/`` with the log in a file, checkpoints
+long runs, and writes every result through :func:`netheat.write_packing`. A softened Young's modulus buys time
+steps; the packing's metadata records it (``E_sim``, ``nu_sim``) beside the real one (``E_real``, ``nu_real``)
+and the Hertz factor ``contact_radius_scale`` = (E*_sim / E*_real)^(1/3) by which a contact radius measured in
+the packing must be multiplied at the same force. The metadata also records the whole solid
+(:meth:`netheat.Solid.to_dict`, k(T) included), which ``vibrate`` and ``compress`` read back.
+
+Importing ``netheat.lammps`` loads ``libmpi.so.12`` of the mpich wheel with ``RTLD_GLOBAL``
+(:func:`load_libmpi`), so the ``lammps`` module itself works after it without ``LD_LIBRARY_PATH``:
+``import netheat.lammps, lammps; lammps.lammps()``. If libmpi cannot be found the import still succeeds (the
+rest of netheat does not need it), and creating a :class:`Lammps` raises a :class:`LammpsError` that says where
+it looked.
 
 Examples
 --------
@@ -16,10 +22,13 @@ Examples
 
 from .protocols import (COMPRESS_SAFETY, COMPRESS_SOFTENING, DEFAULT_SOFTENING, SETTLE_TOL, Container,
                         GrainModel, PackResult, compress, pour, vibrate)
-from .runner import Gathered, Lammps, LammpsError, inputs_dir, load_libmpi
+from .runner import Gathered, Lammps, LammpsError, inputs_dir, load_libmpi, preload_libmpi
 from .sizes import SizeDistribution
 from .stiffness import (RAYLEIGH_SAFETY, contact_radius_scale, hertz_contact_radius, hertz_force, rayleigh_time,
                         real_contact_radius, reduced_modulus, time_step)
+
+# liblammps.so needs libmpi.so.12 already loaded: the lammps module works once netheat.lammps is imported.
+preload_libmpi()
 
 __all__ = ["pour", "vibrate", "compress", "PackResult", "GrainModel", "Container", "SizeDistribution", "Lammps",
            "LammpsError", "Gathered", "load_libmpi", "inputs_dir", "contact_radius_scale", "real_contact_radius",

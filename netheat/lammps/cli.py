@@ -8,8 +8,6 @@ protocol functions before LAMMPS starts.
 
 from __future__ import annotations
 
-import argparse
-
 from ..errors import InputError
 from .protocols import CHECKPOINT_SECONDS, compress, pour, vibrate
 
@@ -47,6 +45,13 @@ def _common(p, solid_default):
     p.add_argument("--overwrite", action="store_true", help="replace existing output files / checkpoints")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+
+
+def _reader(p):
+    """Options of reading the input packing (checked by the protocol, before LAMMPS starts)."""
+    p.add_argument("--max-overlap", type=float, default=None, metavar="F",
+                   help="overlap bound for reading the packing, as a fraction of the smaller radius "
+                        "(default: the file's own, else netheat's default)")
 
 
 def _model_kw(a):
@@ -91,6 +96,7 @@ def add_commands(subparsers):
     v.add_argument("--periods", type=int, default=1000, help="number of periods K (paper: up to 1000)")
     v.add_argument("--snapshots", default="", help="periods k1,k2,... after which a snapshot file is written")
     v.add_argument("--no-settle", action="store_true", help="write the state at the end of the last period")
+    _reader(v)
     _common(v, None)
     v.set_defaults(func=handle_vibrate)
 
@@ -102,6 +108,7 @@ def add_commands(subparsers):
                    help="press at the real stress and gravity with the soft modulus (overlaps then belong to E_sim "
                         "and netheat corrects the contact radius); default: scale stress and gravity by "
                         "E*_sim/E*_real so the overlaps are the real ones (benchmarks/stiffness.md)")
+    _reader(c)
     _common(c, None)
     c.set_defaults(func=handle_compress)
     return pack
@@ -134,7 +141,7 @@ def handle_pour(a):
 def handle_vibrate(a):
     res = vibrate(a.packing, frequency=a.frequency, amplitude=a.amplitude, periods=a.periods,
                   snapshots=_ints(a.snapshots, "snapshots"), out=a.out, solid=a.solid, modulus=a.modulus,
-                  overwrite=a.overwrite, resume=a.resume, settle=not a.no_settle,
+                  overwrite=a.overwrite, resume=a.resume, settle=not a.no_settle, max_overlap=a.max_overlap,
                   checkpoint_seconds=a.checkpoint_seconds, progress=not a.quiet, **_model_kw(a))
     return res.to_dict(), _text(res, [f"  vibration ended at step {res.measured['vibration_end_step']}"])
 
@@ -142,30 +149,8 @@ def handle_vibrate(a):
 def handle_compress(a):
     res = compress(a.packing, pressure=a.pressure, out=a.out, solid=a.solid, modulus=a.modulus,
                    overwrite=a.overwrite, resume=a.resume, max_time=a.max_time, similarity=not a.no_similarity,
-                   checkpoint_seconds=a.checkpoint_seconds, progress=not a.quiet, **_model_kw(a))
+                   max_overlap=a.max_overlap, checkpoint_seconds=a.checkpoint_seconds, progress=not a.quiet,
+                   **_model_kw(a))
     m = res.measured
     return res.to_dict(), _text(res, [f"  lid stress {m['stress']:.5g} Pa (target {m['pressure']:.5g} Pa, "
                                       f"{m['stress_error']:+.2%}); lid at z = {m['lid_position']:.6g} m"])
-
-
-def main(argv=None):
-    """Stand-alone entry (``python -m netheat.lammps.cli pack ...``) until netheat's CLI wires ``pack``."""
-    import json
-    import sys
-
-    from ..errors import NetheatError
-
-    ap = argparse.ArgumentParser(prog="netheat")
-    add_commands(ap.add_subparsers(dest="command", required=True))
-    a = ap.parse_args(argv)
-    try:
-        d, text = a.func(a)
-    except NetheatError as exc:
-        print(f"netheat: error: {exc}".splitlines()[0], file=sys.stderr)
-        return 2
-    print(json.dumps(d) if a.json else text)
-    return 0
-
-
-if __name__ == "__main__":
-    raise SystemExit(main())

@@ -124,7 +124,7 @@ def compress_periodic(diameters, solid: Solid, pressure: float = 1e5, modulus: f
             "similarity": bool(similarity), "force_scale": s,
             "E_sim": E_sim, "nu_sim": solid.nu, "E_real": solid.E, "nu_real": solid.nu,
             "contact_radius_scale": scale, "dt": dt, "seed": seed, "phi": phi, "settled": settled,
-            "friction": friction, "restitution": restitution, "solid": solid.name, "steps": steps}
+            "friction": friction, "restitution": restitution, "solid": solid.to_dict(), "steps": steps}
     if similarity:
         meta.update({"E_contact": solid.E, "nu_contact": solid.nu, "contact_radius_scale": 1.0})
     pk = Packing(g.positions, g.radii, box=box, ids=g.ids, metadata=meta, max_overlap=0.2)

@@ -326,25 +326,45 @@ def _check_out(out, overwrite, what="out"):
                          value=str(out))
 
 
-def _load(packing) -> Packing:
+def _load(packing, max_overlap=None) -> Packing:
+    """A Packing, or the one read from a path with the overlap bound ``max_overlap`` (a fraction of the smaller
+    radius; default the file's own)."""
     if isinstance(packing, Packing):
         return packing
-    return read_packing(packing)
+    if max_overlap is not None:
+        max_overlap = _max_overlap(max_overlap)
+    return read_packing(packing, max_overlap=max_overlap)
+
+
+def _max_overlap(v) -> float:
+    try:
+        f = float(v)
+    except (TypeError, ValueError):
+        raise InputError(f"max_overlap must be a number, got {v!r}", field="max_overlap", value=v) from None
+    if not np.isfinite(f) or f <= 0:
+        raise InputError(f"max_overlap must be a positive finite fraction of the smaller radius, got {v!r}",
+                         field="max_overlap", value=v)
+    return f
 
 
 def _solid_of(pk: Packing, solid) -> Solid:
+    """``solid`` if given, else the solid recorded in the packing's metadata (every field, k(T) included)."""
     if solid is not None:
         return Solid.parse(solid) if isinstance(solid, str) else solid
     s = pk.metadata.get("solid")
     if isinstance(s, dict):
-        kw = {k: s[k] for k in ("k", "E", "nu", "molar_mass", "density") if k in s}
-        return Solid(name=s.get("name", "solid"), **kw)
+        try:
+            return Solid.from_dict(s)
+        except InputError as exc:
+            raise InputError(f"the solid recorded in the packing's metadata: {exc}", field=exc.field or "solid",
+                             value=exc.value, path=pk.source) from None
     raise InputError("the packing does not record its solid; pass solid= (--solid glass|...)", field="solid",
                      path=pk.source)
 
 
 def _solid_dict(s: Solid) -> dict:
-    return {"name": s.name, "k": s.k, "E": s.E, "nu": s.nu, "molar_mass": s.molar_mass, "density": s.density}
+    """The metadata record of a solid: :meth:`Solid.to_dict` (k(T) as data when it is a PolynomialK)."""
+    return s.to_dict()
 
 
 def _pos(name, v, integer=False, allow_zero=False):
@@ -676,7 +696,7 @@ def _history(pk, entry):
 def vibrate(packing, *, frequency=50.0, amplitude=0.46e-3, periods=1000, snapshots=(), out=None, solid=None,
             modulus=None, overwrite=False, resume=False, restitution=None, friction=None, wall_friction=None,
             safety=RAYLEIGH_SAFETY, settle=True, settle_tol=SETTLE_TOL, checkpoint_seconds=CHECKPOINT_SECONDS,
-            progress=True) -> PackResult:
+            progress=True, max_overlap=None) -> PackResult:
     """Vibrate a packing's bottom wall sinusoidally along z, then let it settle (paper Sec. 4.1).
 
     The wall moves as z = zbot + A (1 - cos 2 pi f t). The time step is the largest one below ``safety`` times
@@ -703,6 +723,9 @@ def vibrate(packing, *, frequency=50.0, amplitude=0.46e-3, periods=1000, snapsho
         Default: as recorded in the packing's metadata.
     settle : bool
         Let the bed settle with the wall at rest after the last period (kinetic-energy criterion).
+    max_overlap : float, optional
+        Overlap bound [fraction of the smaller radius] for reading ``packing`` from a file (default the file's
+        own, else netheat's default); ignored for a Packing.
 
     Returns
     -------
@@ -730,7 +753,7 @@ def vibrate(packing, *, frequency=50.0, amplitude=0.46e-3, periods=1000, snapsho
     if not resuming:  # on resume, existing snapshots are this run's own
         for p in snap_paths.values():
             _check_out(p, overwrite, "snapshots")
-    pk, solid, model, cont, shift, zbot = _prepare(packing, solid, modulus, {
+    pk, solid, model, cont, shift, zbot = _prepare(_load(packing, max_overlap), solid, modulus, {
         "restitution": restitution, "friction": friction, "wall_friction": wall_friction})
     dmax = 2.0 * float(pk.radii.max())
     T = 1.0 / f
@@ -832,7 +855,7 @@ def _write_snapshot(lmp, sess, ids, cont, shift, zbot, pk, solid, model, dt, saf
 def compress(packing, *, pressure=1e6, out=None, solid=None, modulus=None, overwrite=False, resume=False,
              restitution=None, friction=None, wall_friction=None, safety=COMPRESS_SAFETY, force_tol=FORCE_TOL,
              settle_tol=COMPRESS_KE_TOL, lid_speed=None, max_time=2.0, checkpoint_seconds=CHECKPOINT_SECONDS,
-             progress=True, similarity=True) -> PackResult:
+             progress=True, similarity=True, max_overlap=None) -> PackResult:
     """Press a packing with a flat lid to a target stress, servo-controlled on the measured lid force.
 
     A lid starts a quarter diameter above the highest grain and moves down at ``lid_speed`` while free; fix
@@ -861,6 +884,9 @@ def compress(packing, *, pressure=1e6, out=None, solid=None, modulus=None, overw
         quasi-static end state has the overlaps the real modulus would have at the real load, at the cost of
         the soft modulus. The packing then records ``E_contact`` = E_real (the modulus its overlaps belong to)
         and netheat applies no Hertz radius correction (benchmarks/stiffness.py measures the difference).
+    max_overlap : float, optional
+        Overlap bound [fraction of the smaller radius] for reading ``packing`` from a file (default the file's
+        own, else netheat's default); ignored for a Packing.
 
     Returns
     -------
@@ -883,7 +909,7 @@ def compress(packing, *, pressure=1e6, out=None, solid=None, modulus=None, overw
         raise InputError(f"pressure must be positive [Pa], got {pressure!r}", field="pressure", value=pressure)
     force_tol = _pos("force_tol", force_tol)
     _check_out(out, overwrite)
-    pk0 = _load(packing)
+    pk0 = _load(packing, max_overlap)
     if modulus is None:
         modulus = _solid_of(pk0, solid).E / COMPRESS_SOFTENING
     pk, solid, model, cont, shift, zbot = _prepare(pk0, solid, modulus, {

@@ -2,7 +2,9 @@
 
 The ``lammps`` wheel links ``liblammps.so`` against ``libmpi.so.12`` from the ``mpich`` wheel, which is not
 on the loader path of a plain virtual environment. :func:`load_libmpi` opens it with ``RTLD_GLOBAL`` before the
-first LAMMPS instance exists, so users never set ``LD_LIBRARY_PATH``.
+first LAMMPS instance exists, so users never set ``LD_LIBRARY_PATH``. ``import netheat.lammps`` calls it
+(:func:`preload_libmpi`), so a plain ``import lammps; lammps.lammps()`` works after it too; if libmpi cannot be
+found the import still succeeds and :class:`Lammps` raises the reason.
 """
 
 from __future__ import annotations
@@ -22,6 +24,8 @@ from ..errors import InputError, NetheatError
 
 LIBMPI = "libmpi.so.12"
 _LIBMPI_HANDLE = None
+#: Why ``import netheat.lammps`` could not load libmpi (a LammpsError), or None.
+_LIBMPI_ERROR = None
 
 
 class LammpsError(NetheatError, RuntimeError):
@@ -82,6 +86,11 @@ def libmpi_candidates() -> list[Path]:
     return uniq
 
 
+def _libmpi_missing(tried, when="") -> str:
+    return (f"libmpi.so.12 (from the mpich wheel) was not found{when}; pip install mpich, or set NETHEAT_LIBMPI to "
+            "its path. Looked in: " + ", ".join(str(p) for p in tried))
+
+
 def load_libmpi():
     """Open ``libmpi.so.12`` with RTLD_GLOBAL (once per process) and return its path.
 
@@ -103,9 +112,23 @@ def load_libmpi():
         if p.is_file():
             _LIBMPI_HANDLE = (ctypes.CDLL(str(p), mode=ctypes.RTLD_GLOBAL), p)
             return p
-    raise LammpsError("libmpi.so.12 (from the mpich wheel) was not found; pip install mpich, or set "
-                      "NETHEAT_LIBMPI to its path. Looked in: " + ", ".join(str(p) for p in tried),
-                      command="load libmpi")
+    raise LammpsError(_libmpi_missing(tried), command="load libmpi")
+
+
+def preload_libmpi():
+    """:func:`load_libmpi` at ``import netheat.lammps``; on failure keep the error instead of raising it.
+
+    The import must not fail on a machine without the mpich wheel (the rest of netheat works there); the kept
+    error is raised when a :class:`Lammps` instance is created. Returns the path, or None.
+    """
+    global _LIBMPI_ERROR
+    try:
+        path = load_libmpi()
+    except LammpsError as exc:
+        _LIBMPI_ERROR = exc
+        return None
+    _LIBMPI_ERROR = None
+    return path
 
 
 def inputs_dir() -> Path:
@@ -170,7 +193,12 @@ class Lammps:
     """
 
     def __init__(self, log, variables=None, append=False):
-        load_libmpi()
+        try:
+            load_libmpi()  # tried again: NETHEAT_LIBMPI may have been set since the import
+        except LammpsError:
+            when = " (neither now nor at `import netheat.lammps`)" if _LIBMPI_ERROR is not None else ""
+            raise LammpsError("cannot start LAMMPS: " + _libmpi_missing(libmpi_candidates(), when),
+                              command="load libmpi") from None
         # freud must bind its own voro++ before liblammps (which exports another copy) goes RTLD_GLOBAL.
         from ..structure import import_freud
         import_freud()
