@@ -70,8 +70,8 @@ def run_one(kind: str, n: int, solvers: list[str]) -> dict:
     import netheat as nh
     from netheat.conductance import ContactModel, conductances
     from netheat.network import assemble
-    from netheat.solve import solve_linear
-    from netheat.units import find_units
+    from netheat.solvers import solve_linear
+    from netheat.contact_units import find_units
     warnings.simplefilter("ignore")
     pk0 = make_packing(kind, n)
     tmp = Path(tempfile.mkdtemp()) / "p.dump"

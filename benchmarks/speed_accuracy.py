@@ -37,7 +37,8 @@ sys.path.insert(0, str(HERE.parent))
 
 import netheat as nh  # noqa: E402
 from netheat.io import atomic_write_text  # noqa: E402
-from netheat.solve import heat_capacity, solve_linear, transient  # noqa: E402
+from netheat.solvers import solve_linear  # noqa: E402
+from netheat.transient import heat_capacity, transient  # noqa: E402
 
 TOLS = [1e-2, 1e-4, 1e-6, 1e-8, 1e-10, 1e-12]
 BAL = [1e-2, 1e-4, 1e-6, 1e-8]

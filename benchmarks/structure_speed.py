@@ -1,4 +1,4 @@
-"""Speed of ``netheat.structure`` (q6, S6, Voronoi phi_V, surface grains) for 1e4, 1e5 and 1e6 grains.
+"""Speed of ``nh.structure`` (netheat.microstructure: q6, S6, Voronoi phi_V, surface grains), 1e4 to 1e6 grains.
 
 Scenes: a jittered FCC lattice (gap 0.05 r, jitter 0.015 r: every grain has its own neighbour distances and a
 mix of gaps), periodic in x and y, between stored flat walls on z; and one cylinder case at 1e5 (the same
@@ -26,7 +26,7 @@ import numpy as np
 
 import netheat as nh
 from netheat.io import atomic_write_text
-from netheat.structure import structure
+from netheat.microstructure import structure
 
 RADIUS = 1e-3
 GAP = 0.05 * RADIUS
@@ -115,7 +115,8 @@ def main(argv=None) -> int:
     notes = ("\nStages: *12-NN* = scipy cKDTree k-nearest query in float64 (2 workers) and the bond vectors; "
              "*q6* = freud `Steinhardt(l=6)` on that neighbour list (float32, scaled coordinates) and the "
              "reordering to m = -6..6, or with `harmonics='numpy'` the float64 polynomial Y_6m of "
-             "`netheat.structure.q6_numpy`; *S6* = float64 normalised dot products over the 12 bonds; *Voronoi* = the "
+             "`netheat.microstructure.q6_numpy`; *S6* = float64 normalised dot products over the 12 bonds; "
+             "*Voronoi* = the "
              "mirror images at the walls (cylinder: 5 tangent planes per wall grain) and freud `Voronoi` (voro++) "
              "over grains + images in the padded periodic box; *other* = bounds, surface rule and volume check. "
              "The script imports freud before the first case (~0.4 s, once per process). *CPU s* = user + system "

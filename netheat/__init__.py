@@ -1,6 +1,7 @@
 """netheat: effective thermal conductivity of granular media from grain-scale structure.
 
-The pipeline follows the data: packing -> units -> conductances -> network -> solution -> analysis.
+The pipeline follows the data: packing -> contact units -> conductances -> network -> solution -> keff and the
+grain-scale picture (README "Layout"; the equations are in docs/model.md).
 
 Examples
 --------
@@ -12,15 +13,18 @@ True
 """
 
 from . import gallery, io, materials, plot
-from .analysis import KeffResult, effective_conductivity
+from ._version import __version__
 from .conductance import ContactModel
 from .errors import InputError, NetheatError, SolverError
 from .io import read_packing, write_packing
+from .keff import KeffResult
 from .materials import Gas, Solid
+from .microstructure import Structure, structure
 from .packing import Box, Cylinder, Packing, PlaneWall
-from .structure import Structure, structure  # noqa: E402  (nh.structure is the function)
+from .periodic import PeriodicResult
+from .pipeline import effective_conductivity
+from .result import Result
 
-__version__ = "0.1.0"
-
-__all__ = ["effective_conductivity", "KeffResult", "ContactModel", "Packing", "Box", "Cylinder", "PlaneWall", "read_packing", "write_packing", "Solid", "Gas",
-           "materials", "gallery", "io", "plot", "structure", "Structure", "InputError", "SolverError", "NetheatError"]
+__all__ = ["effective_conductivity", "KeffResult", "PeriodicResult", "Result", "ContactModel", "Packing", "Box",
+           "Cylinder", "PlaneWall", "read_packing", "write_packing", "Solid", "Gas", "materials", "gallery", "io",
+           "plot", "structure", "Structure", "InputError", "SolverError", "NetheatError", "__version__"]

@@ -8,9 +8,11 @@ from __future__ import annotations
 
 import warnings
 from dataclasses import dataclass, field, replace
+from typing import Callable
 
 import numpy as np
 
+from ._util import choice
 from .errors import InputError
 from .materials import Gas, Solid
 
@@ -20,7 +22,6 @@ ALPHA_LAMBDA_RANGE = (4.0, 1e6)
 XI_LOW, XI_HIGH = 0.01, 100.0
 BETA_LOW, BETA_HIGH = 1.0, 100.0
 
-MODELS = ("bob", "contact-radius")
 
 
 class AlphaRangeWarning(UserWarning):
@@ -271,21 +272,14 @@ class ContactModel:
     contact_radius_scale: float = 1.0
 
     def __post_init__(self):
-        if self.model not in MODELS:
-            raise InputError(f"model must be one of {', '.join(MODELS)}, got {self.model!r}", field="model",
-                             value=self.model)
+        choice("model", self.model, tuple(CONTACT_MODELS))
         s = float(self.contact_radius_scale)
         if not (np.isfinite(s) and s > 0):
             raise InputError(f"contact_radius_scale must be positive, got {s}", field="contact_radius_scale",
                              value=s)
 
     def describe(self) -> str:
-        if self.model == "contact-radius":
-            return f"contact-radius (Q = 2 k_s a dT, no gas) {self.solid.name}"
-        on = lambda b: "on" if b else "off"  # noqa: E731
-        return (f"bob (Smoluchowski {on(self.smoluchowski)}, cylinders {on(self.cylinders)}, gas "
-                f"{on(self.gas_terms and not self.gas.is_vacuum)}) {self.solid.name} in {self.gas.name} at "
-                f"{self.gas.pressure:.3g} Pa, {self.gas.temperature:.4g} K")
+        return CONTACT_MODELS[self.model].describe(self)
 
     def replace(self, **kw) -> "ContactModel":
         return replace(self, **kw)
@@ -311,27 +305,60 @@ class Conductances:
 
 
 def conductances(units, model: ContactModel) -> Conductances:
-    """G of every unit (M23): 1/G = 1/H_cont + R_cyl,i + R_cyl,j.
+    """G of every unit from the model's entry in :data:`CONTACT_MODELS` ((M23) for 'bob').
 
     Examples
     --------
     >>> import netheat as nh
-    >>> from netheat.units import find_units
+    >>> from netheat.contact_units import find_units
     >>> u = find_units(nh.gallery.chain(2, 1.15e-3, gap=1e-6, wall_gap=1e-6))
     >>> c = conductances(u, ContactModel(nh.materials.GLASS, nh.Gas.helium(1e5, 300.0)))
     >>> [f"{g:.4e}" for g in c.G]   # model.md section 11: cases A (grain-grain) and C (grain-wall)
     ['9.6974e-04', '1.9341e-03', '1.9341e-03']
+    """
+    return CONTACT_MODELS[model.model].conductances(units, model)
+
+
+def contact_radius_conductances(units, model: ContactModel) -> Conductances:
+    """LAMMPS's ``heat radius`` model: G = 2 k_s r_cont for contacting units [W/K], nothing else (no gas, no
+    cylinders); for cross-checks against LAMMPS's own transient conduction.
+
+    Examples
+    --------
+    >>> import netheat as nh
+    >>> from netheat.contact_units import find_units
+    >>> u = find_units(nh.gallery.chain(2, 1e-3, gap=-1e-7))
+    >>> cm = ContactModel(nh.materials.GLASS, nh.Gas.helium(), model="contact-radius")
+    >>> bool(np.allclose(contact_radius_conductances(u, cm).G, 2 * 1.2 * u.r_cont))
+    True
+    """
+    k_s = model.solid.at(model.gas.temperature).k
+    r_cont = units.r_cont * model.contact_radius_scale
+    contact = units.overlap > 0
+    M = units.n_units
+    G = np.where(contact, 2.0 * k_s * r_cont, 0.0)
+    z = np.zeros(M)
+    return Conductances(G, G.copy(), z, z.copy(), G.copy(), z.copy(), np.full(M, np.inf), z.copy(),
+                        np.full(M, np.inf), np.ones(M), r_cont, model)
+
+
+def bob_conductances(units, model: ContactModel) -> Conductances:
+    """The paper's modified BOB unit (M1)-(M23): 1/G = 1/H_cont + R_cyl,i + R_cyl,j [W/K].
+
+    Examples
+    --------
+    >>> import netheat as nh
+    >>> from netheat.contact_units import find_units
+    >>> u = find_units(nh.gallery.chain(2, 1.15e-3, gap=1e-6, wall_gap=1e-6))
+    >>> c = bob_conductances(u, ContactModel(nh.materials.GLASS, nh.Gas.helium(1e5, 300.0)))
+    >>> f"{c.G[0]:.4e}"
+    '9.6974e-04'
     """
     solid, gas = model.solid.at(model.gas.temperature), model.gas
     k_s = solid.k
     r_cont = units.r_cont * model.contact_radius_scale
     contact = units.overlap > 0
     M = units.n_units
-    if model.model == "contact-radius":
-        G = np.where(contact, 2.0 * k_s * r_cont, 0.0)
-        z = np.zeros(M)
-        return Conductances(G, G.copy(), z, z.copy(), G.copy(), z.copy(), np.full(M, np.inf), z.copy(),
-                            np.full(M, np.inf), np.ones(M), r_cont, model)
 
     gap = np.maximum(units.gap, 0.0)
     L_f = feature_length(units.r_i, units.r_j, units.r_eff, np.where(contact, r_cont, 0.0), gap,
@@ -379,3 +406,33 @@ def conductances(units, model: ContactModel) -> Conductances:
         R_tot = np.where(H > 0, 1.0 / np.where(H > 0, H, 1.0) + R_i + R_j, np.inf)
         G = np.where(np.isfinite(R_tot), 1.0 / R_tot, 0.0)
     return Conductances(G, H, R_i, R_j, H_solid, L_f, Kn, k_g, lam, a, r_cont, model, n_out)
+
+
+def _describe_bob(m: ContactModel) -> str:
+    on = lambda b: "on" if b else "off"  # noqa: E731
+    return (f"bob (Smoluchowski {on(m.smoluchowski)}, cylinders {on(m.cylinders)}, gas "
+            f"{on(m.gas_terms and not m.gas.is_vacuum)}) {m.solid.name} in {m.gas.name} at "
+            f"{m.gas.pressure:.3g} Pa, {m.gas.temperature:.4g} K")
+
+
+def _describe_contact_radius(m: ContactModel) -> str:
+    return f"contact-radius (Q = 2 k_s a dT, no gas) {m.solid.name}"
+
+
+@dataclass(frozen=True)
+class ContactModelEntry:
+    """A registry entry: conductances(units, model) -> Conductances, describe(model) -> str, and a help line."""
+
+    conductances: Callable
+    describe: Callable
+    help: str
+
+
+#: name -> ContactModelEntry; ``ContactModel(model=name)``, the CLI's ``--model`` choices (with 'auto') and
+#: :meth:`ContactModel.describe` read it. Adding a model: one function and one entry (docs/extending.md).
+CONTACT_MODELS = {
+    "bob": ContactModelEntry(bob_conductances, _describe_bob,
+                             "the paper's modified Batchelor-O'Brien unit with Smoluchowski gas and cylinders"),
+    "contact-radius": ContactModelEntry(contact_radius_conductances, _describe_contact_radius,
+                                        "LAMMPS 'heat radius': G = 2 k_s a of contacting units only"),
+}

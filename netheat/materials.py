@@ -285,7 +285,9 @@ def _k_air(T):
     return -1e-11 * t ** 3 - 4e-8 * t ** 2 + 8e-5 * t + 0.0241
 
 
-_GASES = {
+#: Gas registry (paper Table 1): name -> k_g(T) fit, kinetic diameter d_g [m] and molar mass [kg/mol]. A new gas is
+#: one entry here (docs/extending.md); the CLI's --gas choices read it.
+GASES = {
     "helium": dict(k_of_T=_k_helium, d_g=2.15e-10, molar_mass=4.0e-3),
     "air": dict(k_of_T=_k_air, d_g=3.66e-10, molar_mass=28.96e-3),
 }
@@ -322,9 +324,9 @@ class Gas:
     def make(cls, name: str, pressure: float = 101325.0, temperature: float = 293.15) -> "Gas":
         """A Table 1 gas ('helium' or 'air') at ``pressure`` [Pa] and ``temperature`` [K]."""
         key = name.strip().lower()
-        if key not in _GASES:
-            raise InputError(f"unknown gas {name!r}; known: {', '.join(_GASES)}", field="gas", value=name)
-        g = _GASES[key]
+        if key not in GASES:
+            raise InputError(f"unknown gas {name!r}; known: {', '.join(GASES)}", field="gas", value=name)
+        g = GASES[key]
         T = _positive("temperature", temperature)
         try:
             k = float(g["k_of_T"](T))

@@ -14,7 +14,22 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.sparse.csgraph import connected_components
 
-from .units import HOT
+from .contact_units import HOT
+
+
+def components(n: int, i, j):
+    """Connected components of the graph of n grains joined by the units (i, j): (count, label per grain).
+
+    Floating clusters (walled cells) and the constant null space of each cluster (periodic cells) are found
+    with it.
+
+    Examples
+    --------
+    >>> components(4, np.array([0, 2]), np.array([1, 3]))[0]
+    2
+    """
+    i, j = np.asarray(i), np.asarray(j)
+    return connected_components(sp.coo_matrix((np.ones(i.size), (i, j)), shape=(n, n)), directed=False)
 
 
 @dataclass(frozen=True, eq=False)
@@ -96,7 +111,7 @@ def assemble(units, G, T_cold: float = 0.0, T_hot: float = 1.0) -> Network:
     Examples
     --------
     >>> import netheat as nh
-    >>> from netheat.units import find_units
+    >>> from netheat.contact_units import find_units
     >>> u = find_units(nh.gallery.chain(3, 1e-3, gap=1e-6))
     >>> net = assemble(u, np.ones(u.n_units))
     >>> net.A.toarray()
@@ -111,8 +126,7 @@ def assemble(units, G, T_cold: float = 0.0, T_hot: float = 1.0) -> Network:
     i, j, Ggg = units.i[gg], units.j[gg], G[gg]
     iw, Gw, role = units.i[gw], G[gw], units.wall[gw]
 
-    graph = sp.coo_matrix((np.ones(i.size), (i, j)), shape=(n, n))
-    n_comp, label = connected_components(graph, directed=False)
+    n_comp, label = components(n, i, j)
     touches = np.zeros(n_comp, bool)
     touches[label[iw]] = True
     floating = ~touches[label]

@@ -18,15 +18,14 @@ import time
 from dataclasses import dataclass, field
 
 import numpy as np
-import scipy.sparse as sp
-from scipy.sparse.csgraph import connected_components
 
 from .conductance import ContactModel, Conductances, conductances
 from .errors import InputError, SolverError
-from .network import laplacian
+from .network import components, laplacian
 from .packing import Packing, axis_index
-from .solve import SolveStats, solve_linear
-from .units import Units, find_units
+from .solvers import SolveStats, solve_linear
+from .contact_units import Units, find_units
+from .result import Result
 
 
 def _unit_heat(units: Units, G, phi, c: int):
@@ -63,7 +62,7 @@ def heat_balance(units: Units, G, fluctuation) -> np.ndarray:
 
 
 @dataclass
-class PeriodicResult:
+class PeriodicResult(Result):
     """keff tensor of a fully periodic cell, with the fluctuation field of each imposed gradient.
 
     ``n_clusters`` counts the connected components of the conducting network (each solved on its own),
@@ -82,6 +81,7 @@ class PeriodicResult:
     axis: int = 2
     seconds: float = 0.0
     timings: dict = field(default_factory=dict)
+    auto: dict | None = None
 
     @property
     def keff(self) -> float:
@@ -157,11 +157,12 @@ class PeriodicResult:
 
 
 def periodic_conductivity(packing: Packing, model: ContactModel, axis="z", solver: str = "rs",
-                          tol: float = 1e-10) -> PeriodicResult:
+                          tol: float = 1e-10, balance_tol: float | None = None) -> PeriodicResult:
     """The 3x3 keff tensor of a fully periodic packing [W/m/K].
 
     ``result.energy_imbalance`` is the heat balance of the solution (see :func:`heat_balance`), ``stats`` the
-    solver's residuals.
+    solver's residuals. As for the walled solve, an imbalance above ``balance_tol`` (default
+    max(1e-6, 1e4 tol)) is a :class:`SolverError`.
 
     Raises
     ------
@@ -204,7 +205,7 @@ def periodic_conductivity(packing: Packing, model: ContactModel, axis="z", solve
                           f"conducts ({n} grains); keff = 0 for this scene (in vacuum only overlapping contacts "
                           "conduct)", solver=solver)
     L = laplacian(n, i, j, Gc)
-    n_comp, label = connected_components(sp.coo_matrix((np.ones(i.size), (i, j)), shape=(n, n)), directed=False)
+    n_comp, label = components(n, i, j)
     sizes = np.bincount(label, minlength=n_comp)
     # One pinned grain (phi = 0) per component removes the constant null space.
     pinned = np.zeros(n, bool)
@@ -240,6 +241,13 @@ def periodic_conductivity(packing: Packing, model: ContactModel, axis="z", solve
         raise SolverError(f"no conducting path crosses the periodic cell: its {n_comp} clusters of conducting "
                           "units are all finite; keff = 0 for this scene", solver=solver)
     asym = float(np.max(np.abs(K - K.T)) / scale) if scale > 0 else 0.0
-    return PeriodicResult(K, phis, asym, units, cond, stats, packing, int(n_comp), int(np.count_nonzero(sizes == 1)),
-                          a, time.perf_counter() - t0,
-                          {"units": t1 - t0, "conductances": t2 - t1, "assembly": t3 - t2, "solve": t4 - t3})
+    res = PeriodicResult(K, phis, asym, units, cond, stats, packing, int(n_comp), int(np.count_nonzero(sizes == 1)),
+                         a, time.perf_counter() - t0,
+                         {"units": t1 - t0, "conductances": t2 - t1, "assembly": t3 - t2, "solve": t4 - t3})
+    btol = max(1e-6, 1e4 * tol) if balance_tol is None else balance_tol
+    if not res.energy_imbalance <= btol:
+        raise SolverError(f"energy balance failed: sum |net heat per grain| / sum |unit heat| = "
+                          f"{res.energy_imbalance:.3e} > {btol:g}", residual=float(max(s.residual for s in stats)),
+                          energy_imbalance=res.energy_imbalance, iterations=int(sum(s.iterations for s in stats)),
+                          solver=solver)
+    return res

@@ -8,7 +8,7 @@ is computed by :func:`axisymmetric_map`, which returns plain arrays.
 Examples
 --------
 >>> import netheat as nh
->>> from netheat.structure import structure
+>>> from netheat.microstructure import structure
 >>> pk = nh.gallery.fcc((4, 4, 4), 1e-3, periodic=(False, False, False))
 >>> st = structure(pk)
 >>> m = packing_map(pk, st.S6, name="S6")

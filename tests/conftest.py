@@ -28,3 +28,35 @@ def helium_1atm_300():
 def random_bed():
     """A random dense bed (x, y periodic, walls on z) with contacts and gaps."""
     return nh.gallery.random_dense(600, radius=1.15e-3, phi=0.58, seed=3, periodic=(True, True, False))
+
+
+# ------------------------------------------------------------------------------- LAMMPS behind a marker
+#: Test files that need a working LAMMPS (the `lammps` wheel with libmpi from `mpich`).
+LAMMPS_TEST_FILES = ("test_lammps.py", "test_lammps_files.py", "test_lammps_heat.py", "test_lammps_similarity.py",
+                     "test_study_smoke.py", "test_freud_after_lammps.py")
+
+
+def _lammps_starts() -> bool:
+    """True if a LAMMPS instance starts here (checked once, in a subprocess, so a crash cannot take pytest)."""
+    import subprocess
+    import sys
+    code = ("import netheat.lammps as L, lammps; "
+            "lammps.lammps(cmdargs=['-nocite', '-log', 'none', '-screen', 'none']).close()")
+    try:
+        return subprocess.run([sys.executable, "-c", code], capture_output=True, timeout=120).returncode == 0
+    except (OSError, subprocess.TimeoutExpired):
+        return False
+
+
+def pytest_collection_modifyitems(config, items):
+    """Mark the LAMMPS tests and the doctests of netheat/lammps with ``lammps``; skip them, with the reason, on a
+    machine where LAMMPS does not start, so that a plain ``pytest`` still runs everything else there.
+    ``pytest -m "not lammps"`` leaves them out anywhere."""
+    marked = [it for it in items if it.path.name in LAMMPS_TEST_FILES or "lammps" in it.path.parts[-2:-1]
+              and "netheat" in it.path.parts]
+    for it in marked:
+        it.add_marker(pytest.mark.lammps)
+    if marked and not _lammps_starts():
+        skip = pytest.mark.skip(reason="LAMMPS does not start on this machine (pip install lammps mpich)")
+        for it in marked:
+            it.add_marker(skip)

@@ -8,7 +8,7 @@ from conftest import printed_digits_ok
 
 import netheat as nh
 from netheat import conductance as C
-from netheat.units import find_units
+from netheat.contact_units import find_units
 
 R = 1.15e-3
 
@@ -185,3 +185,24 @@ def test_contact_radius_model_is_lammps_heat_radius():
 def test_bad_model_name():
     with pytest.raises(nh.InputError, match="model"):
         C.ContactModel(nh.materials.GLASS, nh.Gas.helium(), model="nope")
+
+
+def test_a_new_contact_model_is_one_registry_entry(monkeypatch, tmp_path, capsys):
+    """Register a model (the contact-radius one at twice the conductance) and use it from ContactModel,
+    describe() and the CLI without any other edit; keff doubles exactly (the system is linear in G)."""
+    from dataclasses import replace
+
+    from netheat.cli import main
+
+    def doubled(units, model):
+        c = C.contact_radius_conductances(units, model)
+        return replace(c, G=2.0 * c.G)
+
+    monkeypatch.setitem(C.CONTACT_MODELS, "doubled", C.ContactModelEntry(doubled, lambda m: "doubled", "test"))
+    pk = nh.gallery.simple_cubic((2, 2, 3), 1e-3, gap=-1e-7)
+    one = nh.effective_conductivity(pk, nh.materials.GLASS, model="contact-radius")
+    two = nh.effective_conductivity(pk, nh.materials.GLASS, model="doubled")
+    assert two.keff_inflow == pytest.approx(2.0 * one.keff_inflow, rel=1e-9) and two.to_dict()["model"] == "doubled"
+    p = nh.write_packing(pk, tmp_path / "sc.dump")
+    assert main(["keff", str(p), "--model", "doubled", "--json"]) == 0
+    assert '"model": "doubled"' in capsys.readouterr().out

@@ -22,9 +22,10 @@ import pytest
 import netheat as nh
 from netheat.lammps import (Lammps, LammpsError, compress, contact_radius_scale, hertz_contact_radius, inputs_dir,
                             pour, reduced_modulus, time_step, vibrate)
-from netheat.lammps import protocols as P
-from netheat.lammps.protocols import FORCE_TOL
-from netheat.lammps.cli import add_commands
+from netheat.lammps import session as P
+from netheat.lammps.compression import FORCE_TOL
+from netheat.lammps.model import _solid_of
+from netheat.cli.pack import add_commands
 from netheat.materials import LI4SIO4
 
 D = 2.3e-3
@@ -367,7 +368,7 @@ def test_li4sio4_pour_keeps_k_of_T_into_the_next_stage(tmp_path):
     res = pour(40, D, cylinder=3e-3, seed=3, solid=LI4SIO4, out=tmp_path / "li.dump", progress=False)
     vib = vibrate(res.path, periods=1, settle=False, out=tmp_path / "li_vib.dump", progress=False)
     for path in (res.path, vib.path):
-        solid = P._solid_of(nh.read_packing(path), None)
+        solid = _solid_of(nh.read_packing(path), None)
         assert solid.at(773.15).k == LI4SIO4.at(773.15).k
         assert solid == LI4SIO4 and solid.heat_capacity == LI4SIO4.heat_capacity
     assert vib.packing.metadata["E_real"] == LI4SIO4.E

@@ -4,9 +4,9 @@ import numpy as np
 import pytest
 
 import netheat as nh
-from netheat.analysis import hertz_radius_scale
+from netheat.hertz import hertz_radius_scale
 from netheat.lammps import compress, pour
-from netheat.units import find_units
+from netheat.contact_units import find_units
 
 
 @pytest.fixture(scope="module")

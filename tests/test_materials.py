@@ -94,7 +94,7 @@ def test_lammps_stage_metadata_keeps_k_of_T(tmp_path):
 
     The former 5-field record dropped k(T): a packing poured with Li4SiO4 came back with k = 2.566 W/m/K (20 C)
     at every temperature."""
-    from netheat.lammps import protocols as P
+    from netheat.lammps import model as P
 
     model = P.GrainModel.for_solid(LI4SIO4)
     meta = P._stiffness_meta(LI4SIO4, model, 1e-6, 1e-3, 0.2)
@@ -110,7 +110,7 @@ def test_lammps_stage_metadata_keeps_k_of_T(tmp_path):
 
 
 def test_lammps_stage_refuses_a_lost_k_of_T_and_takes_an_explicit_solid(tmp_path):
-    from netheat.lammps import protocols as P
+    from netheat.lammps import model as P
 
     mine = Solid(k=2.0, E=80e9, nu=0.25, molar_mass=0.1, name="mine", k_of_T=lambda T: 2.0 + 1e-3 * (T - 300.0))
     pk = nh.gallery.simple_cubic((2, 2, 2), radius=1e-3)

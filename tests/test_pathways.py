@@ -7,7 +7,8 @@ import pytest
 
 import netheat as nh
 from netheat.conductance import AlphaRangeWarning
-from netheat.pathways import REDUCED_MODELS, audit, pathway_shares
+from netheat.audit import REDUCED_MODELS, audit
+from netheat.pathways import pathway_shares
 
 R = 1.15e-3
 
@@ -38,7 +39,7 @@ def test_solid_share_of_a_large_beta_contact_is_the_constriction():
     """beta >> 1: the solid term is 2 k_s r_cont, the gas term pi k_g r_ij ln(lambda^2 / beta^2)."""
     d = 5e-6
     from netheat.conductance import ContactModel, conductances
-    from netheat.units import find_units
+    from netheat.contact_units import find_units
     u = find_units(nh.gallery.chain(2, R, gap=-d, wall_gap=5 * R))
     c = conductances(u, ContactModel(nh.materials.STEEL304, nh.Gas.helium(1.0, 300.0)))
     k = int(np.flatnonzero(u.wall < 0)[0])

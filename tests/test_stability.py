@@ -8,8 +8,9 @@ import pytest
 import netheat as nh
 from netheat import conductance as C
 from netheat.network import assemble
-from netheat.solve import explicit_step_limit, heat_capacity, solve_linear, transient
-from netheat.units import find_units
+from netheat.solvers import solve_linear
+from netheat.transient import explicit_step_limit, heat_capacity, transient
+from netheat.contact_units import find_units
 
 R = 1.15e-3
 

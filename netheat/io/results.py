@@ -131,21 +131,21 @@ def write_results(packing, columns: dict, path, overwrite: bool = False, comment
     return out
 
 
-def write_structure_results(packing, st, path, overwrite: bool = False, extra: dict | None = None):
-    """Write a :class:`~netheat.structure.Structure` (S6, q6, q6_norm, phi_V, voronoi_volume, surface) and
-    ``extra`` columns for OVITO; see :func:`write_results`.
+def write_structure_results(packing, columns: dict, path, overwrite: bool = False):
+    """Write per-grain structure columns for OVITO, e.g. ``Structure.columns(extra)`` (id, S6, q6, q6_norm,
+    phi_V, voronoi_volume, surface and any extra columns); see :func:`write_results`. An ``id`` column must
+    match the packing's grain ids (the columns belong to this packing).
 
     Examples
     --------
-    >>> import os, tempfile, netheat as nh
-    >>> from netheat.structure import structure
+    >>> import os, tempfile, numpy as np, netheat as nh
     >>> pk = nh.gallery.fcc((2, 2, 2), 1e-3)
-    >>> p = write_structure_results(pk, structure(pk), os.path.join(tempfile.mkdtemp(), "s.xyz"))
+    >>> cols = {"id": pk.ids, "S6": np.full(pk.n_grains, 12.0)}
+    >>> p = write_structure_results(pk, cols, os.path.join(tempfile.mkdtemp(), "s.xyz"))
     >>> "S6:R:1" in open(p).read()
     True
     """
-    from ..structure import grain_columns
-
-    if st.n_grains != packing.n_grains or not np.array_equal(st.ids, packing.ids):
+    ids = columns.get("id")
+    if ids is not None and (np.shape(ids) != (packing.n_grains,) or not np.array_equal(ids, packing.ids)):
         raise InputError("the structure belongs to another packing (grain ids differ)", field="ids")
-    return write_results(packing, grain_columns(st, extra), path, overwrite=overwrite)
+    return write_results(packing, columns, path, overwrite=overwrite)

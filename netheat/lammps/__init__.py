@@ -7,6 +7,14 @@ and the Hertz factor ``contact_radius_scale`` = (E*_sim / E*_real)^(1/3) by whic
 the packing must be multiplied at the same force. The metadata also records the whole solid
 (:meth:`netheat.Solid.to_dict`, k(T) included), which ``vibrate`` and ``compress`` read back.
 
+One module per job: :mod:`~netheat.lammps.pouring`, :mod:`~netheat.lammps.vibration` and
+:mod:`~netheat.lammps.compression` hold one protocol each (named as nouns, so that ``netheat.lammps.pour`` is
+only the function); :mod:`~netheat.lammps.session` the checkpointed run of one call and the ending all three
+share (:class:`PackResult`); :mod:`~netheat.lammps.model` the :class:`GrainModel` and the stiffness record;
+:mod:`~netheat.lammps.geometry` the :class:`Container`, LAMMPS's frame and the export to a Packing;
+:mod:`~netheat.lammps.runner` the :class:`Lammps` instance; ``periodic_cell`` the isotropically pressed periodic
+cell and ``heat`` LAMMPS's transient heat reference.
+
 Importing ``netheat.lammps`` loads ``libmpi.so.12`` of the mpich wheel with ``RTLD_GLOBAL``
 (:func:`load_libmpi`), so the ``lammps`` module itself works after it without ``LD_LIBRARY_PATH``:
 ``import netheat.lammps, lammps; lammps.lammps()``. If libmpi cannot be found the import still succeeds (the
@@ -20,12 +28,16 @@ Examples
 0.1
 """
 
-from .protocols import (COMPRESS_SAFETY, COMPRESS_SOFTENING, DEFAULT_SOFTENING, SETTLE_TOL, Container,
-                        GrainModel, PackResult, compress, pour, vibrate)
+from ..hertz import contact_radius_scale, real_contact_radius, reduced_modulus
+from .compression import COMPRESS_SAFETY, COMPRESS_SOFTENING, compress
+from .geometry import Container
+from .model import DEFAULT_SOFTENING, GrainModel
+from .pouring import pour
 from .runner import Gathered, Lammps, LammpsError, inputs_dir, load_libmpi, preload_libmpi
+from .session import CHECKPOINT_SECONDS, SETTLE_TOL, PackResult
 from .sizes import SizeDistribution
-from .stiffness import (RAYLEIGH_SAFETY, contact_radius_scale, hertz_contact_radius, hertz_force, rayleigh_time,
-                        real_contact_radius, reduced_modulus, time_step)
+from .stiffness import RAYLEIGH_SAFETY, hertz_contact_radius, hertz_force, rayleigh_time, time_step
+from .vibration import vibrate
 
 # liblammps.so needs libmpi.so.12 already loaded: the lammps module works once netheat.lammps is imported.
 preload_libmpi()
@@ -33,4 +45,5 @@ preload_libmpi()
 __all__ = ["pour", "vibrate", "compress", "PackResult", "GrainModel", "Container", "SizeDistribution", "Lammps",
            "LammpsError", "Gathered", "load_libmpi", "inputs_dir", "contact_radius_scale", "real_contact_radius",
            "hertz_contact_radius", "hertz_force", "reduced_modulus", "rayleigh_time", "time_step",
-           "RAYLEIGH_SAFETY", "DEFAULT_SOFTENING", "COMPRESS_SOFTENING", "COMPRESS_SAFETY", "SETTLE_TOL"]
+           "RAYLEIGH_SAFETY", "DEFAULT_SOFTENING", "COMPRESS_SOFTENING", "COMPRESS_SAFETY", "SETTLE_TOL",
+           "CHECKPOINT_SECONDS"]

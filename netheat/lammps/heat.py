@@ -15,9 +15,13 @@ from pathlib import Path
 
 import numpy as np
 
+from ..contact_units import thermal_walls
 from ..errors import InputError
+from ..io import write_data
+from ..materials import Gas
 from ..packing import axis_index
-from ..units import thermal_walls
+from ..pipeline import effective_conductivity
+from ..transient import explicit_step_limit, heat_capacity
 from .runner import Lammps, LammpsError, inputs_dir
 
 
@@ -55,10 +59,6 @@ def lammps_transient(packing, solid, axis="z", walls: str = "box", delta_T: floa
     ``energy_imbalance``, ``steps``, ``dt``, ``seconds`` (LAMMPS run time, set-up excluded),
     ``setup_seconds``, ``seconds_per_step``, ``snapshots`` {tol: (T, seconds, steps)}.
     """
-    from ..analysis import effective_conductivity
-    from ..io import write_data
-    from ..materials import Gas
-    from ..solve import explicit_step_limit, heat_capacity
     a = axis_index(axis)
     tw = thermal_walls(packing, a, walls)
     # A cylinder container is adiabatic in both codes: LAMMPS gets no wall for it, only the two thermal planes.

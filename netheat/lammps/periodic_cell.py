@@ -15,11 +15,14 @@ from pathlib import Path
 
 import numpy as np
 
+from .. import gallery
 from ..errors import InputError
+from ..hertz import contact_radius_scale, reduced_modulus
+from ..io import write_data
 from ..materials import Solid
 from ..packing import Box, Packing
 from .runner import Lammps, inputs_dir
-from .stiffness import contact_radius_scale, reduced_modulus, time_step
+from .stiffness import time_step
 
 
 def compress_periodic(diameters, solid: Solid, pressure: float = 1e5, modulus: float | None = None,
@@ -53,8 +56,6 @@ def compress_periodic(diameters, solid: Solid, pressure: float = 1e5, modulus: f
     packing : Packing (all axes periodic; metadata with E_sim, nu_sim, pressure, phi, ...)
     measured : dict (pressure, phi, kinetic-energy ratio, steps, seconds)
     """
-    from .. import gallery
-    from ..io import write_data
     d = np.asarray(diameters, dtype=np.float64)
     if d.ndim != 1 or d.size < 8 or np.any(~np.isfinite(d)) or np.any(d <= 0):
         raise InputError("diameters must be at least 8 positive finite values", field="diameters")

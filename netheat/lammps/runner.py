@@ -21,6 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import InputError, NetheatError
+from ..microstructure import import_freud
 
 LIBMPI = "libmpi.so.12"
 _LIBMPI_HANDLE = None
@@ -139,9 +140,7 @@ def inputs_dir() -> Path:
     >>> (inputs_dir() / "common.in").is_file()
     True
     """
-    import netheat
-
-    d = Path(netheat.__file__).resolve().parents[1] / "lammps_inputs"
+    d = Path(__file__).resolve().parents[2] / "lammps_inputs"  # netheat/lammps/runner.py -> the checkout
     if not (d / "common.in").is_file():
         raise LammpsError(f"the LAMMPS input scripts are missing: expected {d}/common.in. netheat.lammps needs "
                           "the repository checkout (pip install -e .), whose top level holds lammps_inputs/",
@@ -200,7 +199,6 @@ class Lammps:
             raise LammpsError("cannot start LAMMPS: " + _libmpi_missing(libmpi_candidates(), when),
                               command="load libmpi") from None
         # freud must bind its own voro++ before liblammps (which exports another copy) goes RTLD_GLOBAL.
-        from ..structure import import_freud
         import_freud()
         from lammps import lammps  # imported late: it needs libmpi already loaded
 

@@ -6,6 +6,9 @@ press), not by E, so the thermal model keeps the force and recovers the real con
 
     a = (3 F R* / (4 E*))^(1/3)        =>   a_real = a_sim (E*_sim / E*_real)^(1/3)   at the same F.
 
+The relations both sides use (reduced modulus, a_real / a_sim) live in :mod:`netheat.hertz`; this module adds
+the DEM side: Hertz force and contact radius at a force, the Rayleigh time and the time step.
+
 SI units throughout: Pa, m, N, s.
 """
 
@@ -13,6 +16,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from .._util import positive
 from ..errors import InputError
 
 #: Fraction of the Rayleigh time used as the time step. 0.2 is inside the 0.1-0.3 range usual for Hertz DEM
@@ -20,58 +24,10 @@ from ..errors import InputError
 RAYLEIGH_SAFETY = 0.2
 
 
-def _pos(name, v):
-    v = float(v)
-    if not np.isfinite(v) or v <= 0:
-        raise InputError(f"{name} must be positive and finite, got {v!r}", field=name, value=v)
-    return v
-
-
-def reduced_modulus(E, nu, E2=None, nu2=None) -> float:
-    """Hertz reduced modulus E* [Pa]: 1/E* = (1 - nu1^2)/E1 + (1 - nu2^2)/E2 (like grains by default).
-
-    This is the E_eff that LAMMPS ``hertz/material`` uses for a pair and, with the same E and nu, for a wall.
-
-    Examples
-    --------
-    >>> f"{reduced_modulus(63e9, 0.2):.6g}"
-    '3.28125e+10'
-    """
-    E2 = E if E2 is None else E2
-    nu2 = nu if nu2 is None else nu2
-    return 1.0 / ((1.0 - nu ** 2) / _pos("E", E) + (1.0 - nu2 ** 2) / _pos("E2", E2))
-
-
-def contact_radius_scale(E_sim_star, E_real_star) -> float:
-    """Factor a_real / a_sim = (E*_sim / E*_real)^(1/3) at the same contact force (Hertz).
-
-    Multiply a contact radius measured in a softened packing (a_sim = sqrt(R* d_sim), (M4)) by this factor.
-
-    Examples
-    --------
-    >>> round(contact_radius_scale(63e6, 63e9), 6)
-    0.1
-    """
-    return (_pos("E_sim_star", E_sim_star) / _pos("E_real_star", E_real_star)) ** (1.0 / 3.0)
-
-
-def real_contact_radius(a_sim, E_sim_star, E_real_star):
-    """Real Hertz contact radius [m] from one measured at the simulated modulus, at the same force.
-
-    a_real = a_sim (E*_sim / E*_real)^(1/3).
-
-    Examples
-    --------
-    >>> f"{float(real_contact_radius(1e-4, 63e6, 63e9)):.6g}"
-    '1e-05'
-    """
-    return np.asarray(a_sim, dtype=np.float64) * contact_radius_scale(E_sim_star, E_real_star)
-
-
 def hertz_contact_radius(force, R_star, E_star):
     """Hertz contact radius a = (3 F R* / (4 E*))^(1/3) [m] for a normal force F [N].
 
-    R* = r_i r_j / (r_i + r_j) [m] (r_i for a flat wall), E* [Pa] from :func:`reduced_modulus`.
+    R* = r_i r_j / (r_i + r_j) [m] (r_i for a flat wall), E* [Pa] from :func:`netheat.hertz.reduced_modulus`.
 
     Examples
     --------
@@ -105,9 +61,9 @@ def rayleigh_time(radius, E, nu, density) -> float:
     >>> f"{rayleigh_time(1.15e-3, 63e9, 0.2, 2500.0):.4e}"
     '1.2263e-06'
     """
-    r = _pos("radius", radius)
-    G = _pos("E", E) / (2.0 * (1.0 + nu))
-    return np.pi * r * np.sqrt(_pos("density", density) / G) / (0.1631 * nu + 0.8766)
+    r = positive("radius", radius)
+    G = positive("E", E) / (2.0 * (1.0 + nu))
+    return np.pi * r * np.sqrt(positive("density", density) / G) / (0.1631 * nu + 0.8766)
 
 
 def time_step(radius, E, nu, density, safety=RAYLEIGH_SAFETY) -> float:
@@ -118,7 +74,7 @@ def time_step(radius, E, nu, density, safety=RAYLEIGH_SAFETY) -> float:
     >>> f"{time_step(1.15e-3, 63e6, 0.2, 2500.0):.3e}"
     '7.756e-06'
     """
-    s = _pos("safety", safety)
+    s = positive("safety", safety)
     if s > 1.0:
         raise InputError(f"the time-step safety factor must be at most 1 (of the Rayleigh time), got {s}",
                          field="safety", value=s)

@@ -109,7 +109,7 @@ def make_samples(geom: str, scale: float, work: Path, timings: dict, seed: int,
         timings[f"{geom}_pour"] = time.perf_counter() - t
         if stages is not None:
             stages[f"{geom}_pour"] = timings[f"{geom}_pour"]
-    from netheat.lammps.protocols import _snapshot_path
+    from netheat.lammps.vibration import _snapshot_path
     snaps = {k: _snapshot_path(vib, k, periods) for k in ks}
     if not all(p.exists() for p in snaps.values()) or not vib.exists():
         t = time.perf_counter()
@@ -160,7 +160,7 @@ def global_phi(pk) -> float:
 def pressure_for_lambda(pk, target: float) -> float:
     """He pressure at which the median lambda of the contacting units is ``target`` (bisection in log p)."""
     from netheat.conductance import ContactModel, conductances
-    from netheat.units import find_units
+    from netheat.contact_units import find_units
     u = find_units(pk)
     con = u.contacting
 

@@ -10,8 +10,8 @@ import pytest
 import netheat as nh
 from netheat import conductance as C
 from netheat.network import assemble
-from netheat.solve import solve_linear
-from netheat.units import find_units
+from netheat.solvers import solve_linear
+from netheat.contact_units import find_units
 
 R = 1.15e-3
 KS = 1.2
@@ -223,7 +223,7 @@ def test_periodic_needs_all_axes_periodic(random_bed, glass, helium_1atm_300):
 
 
 def test_grain_transport_with_voronoi_volumes(glass, helium_1atm_300):
-    """k_z from netheat.structure's Voronoi cells: interior simple-cubic cells are s^3, so k_zz = G_gg / s."""
+    """k_z from netheat.microstructure's Voronoi cells: interior simple-cubic cells are s^3, so k_zz = G_gg / s."""
     h = 1e-6
     pk = nh.gallery.simple_cubic((4, 4, 5), R, gap=h, periodic=(True, True, False))
     res = nh.effective_conductivity(pk, glass, helium_1atm_300, tol=1e-13)

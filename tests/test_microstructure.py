@@ -1,4 +1,5 @@
-"""Tests of netheat.structure: q6, S6 (model.md S1-S4), Voronoi phi_V (M27), boundaries, surface grains, I/O."""
+"""Tests of netheat.microstructure: q6, S6 (model.md S1-S4), Voronoi phi_V (M27), boundaries, surface grains, I/O
+(netheat.io.grains, netheat.io.results) and the ``netheat structure`` command."""
 
 from __future__ import annotations
 
@@ -16,8 +17,9 @@ from scipy.special import sph_harm_y
 
 import netheat as nh
 from netheat.errors import InputError
-from netheat.structure import (M_VALUES, VoronoiVolumeWarning, container_bounds, read_grains_csv, structure,
-                               write_grains_csv)
+from netheat.io.grains import format_csv, read_grains_csv, write_structure_json
+from netheat.io.results import write_structure_results
+from netheat.microstructure import M_VALUES, VoronoiVolumeWarning, container_bounds, nearest_neighbors, structure
 
 R = 1e-3
 PHI_FCC = math.pi / (3 * math.sqrt(2))
@@ -103,7 +105,6 @@ def test_numpy_harmonics_match_scipy_and_freud():
     a = structure(pk, harmonics="numpy")
     b = structure(pk, harmonics="freud")
     # Reference on the same neighbour lists: scipy's sph_harm_y on the float64 bond vectors.
-    from netheat.structure import nearest_neighbors
     _, _, vec = nearest_neighbors(pk)
     r = np.linalg.norm(vec, axis=2)
     polar, azimuth = np.arccos(vec[..., 2] / r), np.arctan2(vec[..., 1], vec[..., 0])
@@ -283,7 +284,7 @@ def test_csv_round_trip_and_no_silent_overwrite(tmp_path):
     st = structure(pk)
     path = tmp_path / "grains.csv"
     extra = {"k_zz": np.linspace(0, 1, pk.n_grains)}
-    write_grains_csv(st, path, extra=extra)
+    st.write_csv(path, extra=extra)
     back = read_grains_csv(path)
     assert list(back)[:11] == ["id", "x", "y", "z", "radius", "S6", "q6", "q6_norm", "phi_V", "voronoi_volume",
                                "surface"]
@@ -296,11 +297,32 @@ def test_csv_round_trip_and_no_silent_overwrite(tmp_path):
     assert np.array_equal(back["k_zz"], extra["k_zz"])
     before = path.read_text()
     with pytest.raises(InputError, match="exists"):
-        write_grains_csv(st, path)
+        st.write_csv(path)
     assert path.read_text() == before
-    write_grains_csv(st, path, overwrite=True)
+    st.write_csv(path, overwrite=True)
     with pytest.raises(InputError):
-        write_grains_csv(st, tmp_path / "b.csv", extra={"k_zz": np.zeros(3)})
+        st.write_csv(tmp_path / "b.csv", extra={"k_zz": np.zeros(3)})
+
+
+def test_grain_tables_work_on_plain_dicts(tmp_path):
+    """netheat.io.grains knows nothing of Structure: ragged columns, replaced structure columns and columns of
+    another packing are refused; the JSON summary is strict."""
+    with pytest.raises(InputError, match="'S6' has shape"):
+        format_csv({"id": np.arange(3), "S6": np.zeros(2)})
+    pk = nh.gallery.fcc((2, 2, 2), R)
+    st = structure(pk)
+    with pytest.raises(InputError, match="would replace a structure column"):
+        st.columns({"S6": np.zeros(pk.n_grains)})
+    assert format_csv(st.columns()) == st.write_csv(tmp_path / "g.csv").read_text()
+    other = nh.gallery.fcc((2, 2, 3), R)
+    with pytest.raises(InputError, match="another packing"):
+        write_structure_results(other, st.columns(), tmp_path / "o.xyz")
+    p = write_structure_json({**st.to_dict(), "nan": float("nan")}, tmp_path / "s.json")
+    back = json.loads(p.read_text())
+    assert back["nan"] is None and back["n_grains"] == 32
+    assert json.loads(st.write_json(tmp_path / "t.json").read_text()) == st.to_dict()
+    with pytest.raises(InputError, match="exists"):
+        st.write_json(tmp_path / "t.json")
 
 
 def test_to_dict_is_strict_json():
@@ -316,11 +338,9 @@ def test_to_dict_is_strict_json():
 
 
 def test_ovito_files(tmp_path):
-    from netheat.io.results import write_structure_results
-
     pk = nh.gallery.fcc((3, 3, 3), R, periodic=(True, True, False), jitter=0.02, gap=0.1 * R)
     st = structure(pk)
-    p = write_structure_results(pk, st, tmp_path / "s.xyz", extra={"T": np.arange(pk.n_grains, dtype=float)})
+    p = write_structure_results(pk, st.columns({"T": np.arange(pk.n_grains, dtype=float)}), tmp_path / "s.xyz")
     lines = p.read_text().splitlines()
     assert int(lines[0]) == pk.n_grains
     header = lines[1]
@@ -332,18 +352,18 @@ def test_ovito_files(tmp_path):
     col = sum(widths[:names.index("S6")])
     s6 = np.array([float(line.split()[col]) for line in lines[2:]])
     assert np.array_equal(s6, st.S6)
-    d = write_structure_results(pk, st, tmp_path / "s.dump")
+    d = write_structure_results(pk, st.columns(), tmp_path / "s.dump")
     text = d.read_text()
     assert "ITEM: ATOMS id type x y z radius S6 q6 q6_norm phi_V voronoi_volume surface" in text
     assert nh.read_packing(d).n_grains == pk.n_grains
     with pytest.raises(InputError):
-        write_structure_results(pk, st, tmp_path / "s.dump")
+        write_structure_results(pk, st.columns(), tmp_path / "s.dump")
 
 
 # ---------------------------------------------------------------------------------------------- CLI
 def _run_cli(argv):
     """The contract of netheat.cli: parse, call func, get (dict, text)."""
-    from netheat.structure_cli import add_commands
+    from netheat.cli.structure import add_commands  # here: the other tests need no netheat.cli
 
     parser = argparse.ArgumentParser(prog="netheat")
     add_commands(parser.add_subparsers(dest="command"))

@@ -15,31 +15,23 @@ Examples
 
 from __future__ import annotations
 
+import math
 import time
 import warnings
+from pathlib import Path
 
-from .structure import FREE_SURFACE_MODES, HARMONICS, SURFACE_RULES, structure, write_grains_csv
+from ..errors import InputError
+from ..io import read_packing, sidecar_path
+from ..io.results import XYZ_EXT, write_structure_results
+from ..microstructure import FREE_SURFACE_MODES, HARMONICS, SURFACE_RULES, structure
+from ._common import add_max_overlap_argument, number
 
-
-def _positive_float(name):
-    import argparse
-
-    def conv(text):
-        try:
-            v = float(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"{name} must be a number, got {text!r}") from None
-        if not v > 0 or v == float("inf"):
-            raise argparse.ArgumentTypeError(f"{name} must be positive and finite, got {text!r}")
-        return v
-    return conv
+SURFACE_DISTANCE = number(lambda v: math.isfinite(v) and v > 0, "positive and finite [m]")
 
 
 def add_commands(subparsers):
     """Add ``structure PACKING [--out grains.csv] [--ovito FILE] [--max-overlap F] [--json] [--overwrite]
     [surface options]``."""
-    from .cli import add_max_overlap_argument
-
     p = subparsers.add_parser(
         "structure", help="q6, S6, Voronoi phi_V and surface grains of a packing",
         description="Per-grain bond order q6, structural index S6 (0-12) and Voronoi packing fraction phi_V, "
@@ -55,7 +47,7 @@ def add_commands(subparsers):
                         "the 12-NN shell is cut by one; either = cell or shell; neighbors = either, or a "
                         "neighbour's shell is cut (S6 free of boundaries); distance = centre within "
                         "--surface-distance of a boundary")
-    p.add_argument("--surface-distance", type=_positive_float("--surface-distance"), metavar="M",
+    p.add_argument("--surface-distance", type=SURFACE_DISTANCE, metavar="M",
                    help="for --surface distance [m] (default one mean grain diameter)")
     p.add_argument("--free-surface", default="auto", choices=FREE_SURFACE_MODES,
                    help="box faces without a stored wall: auto = a free surface (plane tangent to the outermost "
@@ -74,12 +66,6 @@ def add_commands(subparsers):
 
 def _refuse_existing(args):
     """Fail before any work (and before writing any file) if an output exists and --overwrite is not given."""
-    from pathlib import Path
-
-    from .errors import InputError
-    from .io import sidecar_path
-    from .io.results import XYZ_EXT
-
     if args.overwrite:
         return
     paths = [Path(args.out)] if args.out else []
@@ -94,8 +80,6 @@ def _refuse_existing(args):
 
 def cmd_structure(args):
     """Handler of ``netheat structure``: returns ``(result_dict, human_text)``."""
-    from . import read_packing
-
     _refuse_existing(args)
     t0 = time.perf_counter()
     pk = read_packing(args.packing, max_overlap=args.max_overlap)
@@ -109,10 +93,9 @@ def cmd_structure(args):
     out["packing"] = str(args.packing)
     out["warnings"] = [str(w.message) for w in caught]
     if args.out:
-        out["grains_file"] = str(write_grains_csv(st, args.out, overwrite=args.overwrite))
+        out["grains_file"] = str(st.write_csv(args.out, overwrite=args.overwrite))
     if args.ovito:
-        from .io.results import write_structure_results
-        out["ovito_file"] = str(write_structure_results(pk, st, args.ovito, overwrite=args.overwrite))
+        out["ovito_file"] = str(write_structure_results(pk, st.columns(), args.ovito, overwrite=args.overwrite))
     out["read_seconds"] = t_read
     out["seconds"]["total_with_read"] = time.perf_counter() - t0
     text = f"{args.packing}: {pk!r}\n" + st.summary()

@@ -5,7 +5,7 @@ import pytest
 
 import netheat as nh
 from netheat import Box, Packing
-from netheat.units import ETA, find_units, thermal_walls
+from netheat.contact_units import ETA, find_units, thermal_walls
 
 R = 1e-3
 

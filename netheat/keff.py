@@ -1,4 +1,4 @@
-"""From a packing to keff: the one-call pipeline and what is read off the solution.
+"""The walled steady solve of a scene and what is read off it (:class:`KeffResult`).
 
 keff by inflow [2-16] (M25) and by fitted gradient [2-17] (M26), per-grain heat flow Q_flow (M31) and the
 first moment of each grain's heat inflow, sum_c x_c Q_c^in, from which the grain conductivity vector k_a
@@ -15,52 +15,21 @@ import numpy as np
 
 from .conductance import ContactModel, Conductances, conductances
 from .errors import InputError, SolverError
-from .materials import Gas, Solid
 from .network import Network, assemble
 from .packing import Packing, axis_index
-from .solve import SolveStats, solve_linear
-from .units import HOT, COLD, Units, find_units
-
-#: metadata keys through which a packing made at a softened modulus records it (see netheat.lammps).
-SIM_MODULUS_KEYS = ("E_sim", "nu_sim")
+from .solvers import SolveStats, solve_linear
+from .contact_units import COLD, HOT, Units, find_units
+from .microstructure import structure as compute_structure
+from .pathways import pathway_shares
+from .periodic import periodic_conductivity
+from .result import Result
 
 #: Smallest wall temperature difference, relative to the gas temperature (float64 resolution of T -+ dT/2).
 DELTA_T_MIN = 1e-6
 
 
-def hertz_radius_scale(packing: Packing, solid: Solid) -> float:
-    """a_real / a_sim = (E*_sim / E*_real)^(1/3) at the same contact force (Hertz), for a packing whose
-    metadata records the simulated modulus ``E_sim`` (and optionally ``nu_sim``); 1 otherwise. A packing
-    pressed under force similarity records ``E_contact`` (the modulus its overlaps belong to), which wins.
-
-    Examples
-    --------
-    >>> import netheat as nh
-    >>> pk = nh.gallery.chain(2, 1e-3, gap=-1e-7, metadata={"E_sim": 63e6})
-    >>> round(hertz_radius_scale(pk, nh.materials.GLASS), 6)
-    0.1
-    """
-    # E_contact: the modulus the overlaps belong to (a force-similar compression records the real one).
-    md = packing.metadata
-    E_sim = md.get("E_contact", md.get("E_sim"))
-    if E_sim is None:
-        return 1.0
-    nu_sim = md.get("nu_contact", md.get("nu_sim", solid.nu))
-    try:
-        E_sim, nu_sim = float(E_sim), float(nu_sim)
-    except (TypeError, ValueError):
-        raise InputError(f"metadata E_sim/nu_sim must be numbers, got {E_sim!r}, {nu_sim!r}", field="E_sim",
-                         value=E_sim, path=packing.source) from None
-    if not E_sim > 0:
-        raise InputError(f"metadata E_sim must be positive, got {E_sim}", field="E_sim", value=E_sim,
-                         path=packing.source)
-    star_sim = E_sim / (1.0 - nu_sim ** 2)
-    star_real = solid.E / (1.0 - solid.nu ** 2)
-    return float((star_sim / star_real) ** (1.0 / 3.0))
-
-
 @dataclass
-class KeffResult:
+class KeffResult(Result):
     """The steady state of one packing and what is read off it.
 
     Temperatures are in K, heat in W, conductivities in W/m/K. ``unit_heat[c]`` is the heat through unit c
@@ -152,7 +121,6 @@ class KeffResult:
         ``theta_z``.
         """
         if structure is None:
-            from .structure import structure as compute_structure
             structure = compute_structure(self.packing)
         k = self.grain_conductivity(structure.voronoi_volume)
         ks = self.conductance.model.solid.at(self.conductance.model.gas.temperature).k
@@ -215,8 +183,12 @@ class KeffResult:
     @property
     def pathways(self) -> dict:
         """Heat shares by pathway (:func:`netheat.pathways.pathway_shares`)."""
-        from .pathways import pathway_shares
         return pathway_shares(self)
+
+    @property
+    def keff(self) -> float:
+        """keff by inflow [2-16] [W/m/K], the value :class:`netheat.result.Result` reports."""
+        return self.keff_inflow
 
     def summary(self) -> str:
         """A human-readable summary."""
@@ -299,34 +271,24 @@ def grain_heat(units: Units, G, T, T_cold: float, T_hot: float):
     return q, flow, mom
 
 
-def effective_conductivity(packing: Packing, solid: Solid, gas: Gas | None = None, axis="z", walls: str = "box",
-                           model="bob", delta_T: float = 1.0, solver: str = "rs", tol: float = 1e-10,
-                           balance_tol: float | None = None, bin_width: float | None = None,
-                           real_contact_radius: bool = True, auto_tolerance: float = 0.01,
-                           **model_options) -> KeffResult:
-    """Effective conductivity of a packing between isothermal hot (upper) and cold walls: one SPD solve.
+def walled_conductivity(packing: Packing, model: ContactModel, axis="z", walls: str = "box", delta_T: float = 1.0,
+                        solver: str = "rs", tol: float = 1e-10, balance_tol: float | None = None,
+                        bin_width: float | None = None) -> KeffResult:
+    """keff of a packing between isothermal hot (upper) and cold walls with a given contact model: one SPD solve.
 
     Parameters
     ----------
     packing : Packing
-    solid : Solid
-        Grain material (k evaluated at the gas temperature if it depends on T).
-    gas : Gas, optional
-        Interstitial gas; default helium at 1 atm, 293.15 K. ``Gas.helium(0.0)`` is vacuum.
+    model : ContactModel
+        Solid, gas and conductance model (:data:`netheat.conductance.CONTACT_MODELS`).
     axis : {'x', 'y', 'z'}
         Heat axis.
-    walls : {'box', 'tangent', 'none'}
-        Wall placement (see :func:`netheat.units.thermal_walls`). 'none' (fully periodic packings only)
-        returns a :class:`netheat.periodic.PeriodicResult` with the 3x3 keff tensor instead.
-    model : {'bob', 'contact-radius', 'auto'} or ContactModel
-        Conductance model; ``**model_options`` (smoluchowski, cylinders, gas_terms, ...) go to ContactModel.
-        'auto' solves the full BOB model and the reduced ones of :data:`netheat.pathways.REDUCED_MODELS`
-        and returns the simplest whose keff lies within ``auto_tolerance`` of the full one, with
-        ``result.auto`` holding the choice and its measured error.
+    walls : {'box', 'tangent'}
+        Wall placement (see :func:`netheat.contact_units.thermal_walls`).
     delta_T : float
-        Wall temperature difference [K]; the walls sit at T_gas -+ delta_T/2, so delta_T < 2 T_gas (the cold
-        wall above 0 K) and delta_T >= 1e-6 T_gas (:data:`DELTA_T_MIN`, enough float64 digits between them).
-    solver : {'rs', 'sa', 'jacobi-cg', 'direct', 'auto'}
+        Wall temperature difference [K]; the walls sit at T_gas -+ delta_T/2.
+    solver : str
+        A key of :data:`netheat.solvers.SOLVERS`.
     tol : float
         Relative residual target.
     balance_tol : float, optional
@@ -334,9 +296,6 @@ def effective_conductivity(packing: Packing, solid: Solid, gas: Gas | None = Non
         relative residual tol is bounded by sqrt(n / n_hot) tol).
     bin_width : float, optional
         Temperature bin width for [2-17] (default: the mean grain diameter).
-    real_contact_radius : bool
-        If the packing records a softened simulation modulus (metadata ``E_sim``), scale contact radii to the
-        real modulus at the same force, a_real = a_sim (E*_sim / E*_real)^(1/3).
 
     Returns
     -------
@@ -353,22 +312,12 @@ def effective_conductivity(packing: Packing, solid: Solid, gas: Gas | None = Non
     --------
     >>> import netheat as nh
     >>> pk = nh.gallery.simple_cubic((3, 3, 5), radius=1.15e-3, gap=1e-6)
-    >>> res = effective_conductivity(pk, nh.materials.GLASS, nh.Gas.helium(1e5, 300.0))
-    >>> round(res.keff_inflow, 4)
+    >>> cm = nh.ContactModel(nh.materials.GLASS, nh.Gas.helium(1e5, 300.0))
+    >>> round(walled_conductivity(pk, cm).keff_inflow, 4)
     0.4212
     """
     t0 = time.perf_counter()
-    gas = Gas.helium() if gas is None else gas
-    if isinstance(model, ContactModel):
-        cm = model
-    else:
-        scale = hertz_radius_scale(packing, solid) if real_contact_radius else 1.0
-        cm = ContactModel(solid, gas, model="bob" if model == "auto" else model, contact_radius_scale=scale,
-                          **model_options)
-        if model == "auto":
-            from .pathways import auto_model
-            return auto_model(packing, cm, auto_tolerance, axis=axis, walls=walls, delta_T=delta_T, solver=solver,
-                              tol=tol, balance_tol=balance_tol, bin_width=bin_width)
+    cm = model
     if not (np.isfinite(delta_T) and delta_T > 0):
         raise InputError(f"delta_T must be positive, got {delta_T}", field="delta_T", value=delta_T)
     T_gas = cm.gas.temperature
@@ -378,8 +327,8 @@ def effective_conductivity(packing: Packing, solid: Solid, gas: Gas | None = Non
         raise InputError(f"delta_T = {delta_T:g} K must lie in [{DELTA_T_MIN:g} T, 2 T) for the gas temperature "
                          f"T = {T_gas:g} K (the walls sit at T -+ delta_T/2)", field="delta_T", value=delta_T)
     if walls == "none":
-        from .periodic import periodic_conductivity
-        return periodic_conductivity(packing, cm, axis=axis, solver=solver, tol=tol)
+        raise InputError("walls='none' is the periodic cell: use solve_scene or netheat.periodic", field="walls",
+                         value=walls)
     timings = {}
     units = find_units(packing, axis, walls)
     t1 = time.perf_counter()
@@ -423,4 +372,29 @@ def effective_conductivity(packing: Packing, solid: Solid, gas: Gas | None = Non
                       tw.length, area, delta_T, units, cond, net, stats, packing, time.perf_counter() - t0, timings)
 
 
-__all__ = ["effective_conductivity", "KeffResult", "gradient_fit", "grain_heat", "hertz_radius_scale"]
+def solve_scene(packing: Packing, model: ContactModel, axis="z", walls: str = "box", delta_T: float = 1.0,
+                solver: str = "rs", tol: float = 1e-10, balance_tol: float | None = None,
+                bin_width: float | None = None):
+    """The steady state of a scene with a given contact model: walled (:func:`walled_conductivity`) or, with
+    ``walls='none'``, the periodic cell's tensor (:func:`netheat.periodic.periodic_conductivity`).
+
+    Both results follow :class:`netheat.result.Result` (``keff``, ``to_dict()``, ``summary()``).
+
+    Examples
+    --------
+    >>> import netheat as nh
+    >>> cm = nh.ContactModel(nh.materials.GLASS, nh.Gas.helium(1e5, 300.0))
+    >>> pk = nh.gallery.simple_cubic((3, 3, 3), 1.15e-3, gap=1e-6, periodic=(True, True, True))
+    >>> round(solve_scene(pk, cm, walls="none").keff, 4)
+    0.4214
+    """
+    if walls == "none":
+        if delta_T != 1.0 or bin_width is not None:
+            raise InputError("a periodic cell (walls='none') imposes a unit gradient: delta_T and bin_width do not "
+                             "apply", field="walls", value=walls)
+        return periodic_conductivity(packing, model, axis=axis, solver=solver, tol=tol, balance_tol=balance_tol)
+    return walled_conductivity(packing, model, axis=axis, walls=walls, delta_T=delta_T, solver=solver, tol=tol,
+                               balance_tol=balance_tol, bin_width=bin_width)
+
+
+__all__ = ["walled_conductivity", "solve_scene", "KeffResult", "gradient_fit", "grain_heat"]

@@ -9,7 +9,7 @@ protocol functions before LAMMPS starts.
 from __future__ import annotations
 
 from ..errors import InputError
-from .protocols import CHECKPOINT_SECONDS, compress, pour, vibrate
+from ..lammps import CHECKPOINT_SECONDS, compress, pour, vibrate
 
 
 def _floats(text, name, n=None):

@@ -1,0 +1,85 @@
+"""``netheat keff PACKING``: keff of a packing file, with per-grain results and the audit of each term."""
+
+from __future__ import annotations
+
+import time
+import warnings
+
+from ..audit import audit
+from ..io import atomic_write_text, check_writable, read_packing
+from ..io.grains import format_csv
+from ..microstructure import structure
+from ..pipeline import effective_conductivity
+from ._common import add_max_overlap_argument, add_physics_arguments, integer, physics
+
+
+def add_commands(subparsers):
+    """Add ``keff`` to netheat's argument parser."""
+    k = subparsers.add_parser("keff", help="keff of a packing file")
+    k.add_argument("packing", help="LAMMPS dump or data file (or an MDAnalysis format)")
+    k.add_argument("--frame", type=integer(what="an integer (negative counts from the end)"),
+                   default=-1, help="dump frame (default: last)")
+    add_max_overlap_argument(k)
+    add_physics_arguments(k)
+    k.add_argument("--grains", metavar="CSV", help="write per-grain results to this CSV")
+    k.add_argument("--overwrite", action="store_true", help="replace existing output files")
+    k.add_argument("--json", action="store_true", help="print one JSON object")
+    k.set_defaults(func=cmd_keff)
+    return k
+
+
+def run_keff(packing, args, t_read=0.0):
+    """Solve ``packing`` with the physics options of ``args``; (result, JSON dict) with the audit if asked."""
+    solid, gas = physics(args)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        res = effective_conductivity(packing, solid, gas, axis=args.axis, walls=args.walls, model=args.model,
+                                     delta_T=args.delta_t, solver=args.solver, tol=args.tol,
+                                     smoluchowski=not args.no_smoluchowski, auto_tolerance=args.auto_tolerance)
+        res.seconds += t_read
+        res.timings["read"] = t_read
+        out = res.to_dict()
+        res.audit_text = ""
+        if args.audit:
+            a = audit(packing, res.conductance.model, full=res, axis=args.axis, walls=args.walls,
+                      solver=args.solver, tol=args.tol, delta_T=1.0 if args.delta_t is None else args.delta_t)
+            out["audit"] = a.to_dict()
+            res.audit_text = "\n" + a.summary()
+    out["warnings"] = [str(w.message) for w in caught]
+    return res, out
+
+
+def cmd_keff(args):
+    t0 = time.perf_counter()
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        pk = read_packing(args.packing, frame=args.frame, max_overlap=args.max_overlap)
+    t_read = time.perf_counter() - t0
+    res, out = run_keff(pk, args, t_read)
+    out["warnings"] = [str(w.message) for w in caught] + out["warnings"]
+    out["packing"] = str(args.packing)
+    if args.grains:
+        check_writable(args.grains, args.overwrite)
+        atomic_write_text(args.grains, grain_table(res), overwrite=args.overwrite)
+        out["grains_file"] = str(args.grains)
+    text = f"{args.packing}: {pk!r}\n" + res.summary() + res.audit_text
+    text += "".join(f"\nwarning: {w}" for w in out["warnings"])
+    return out, text
+
+
+def grain_table(res) -> str:
+    """CSV text of the per-grain results of a keff solve, with the structure columns (netheat.structure):
+    id, x, y, z, radius, S6, q6, phi_V, voronoi_volume, surface, ..., temperature, Q_flow, k_ax, k_ay, k_az,
+    k_aa_over_ks, theta_a for heat axis a (k_zx, k_zy, k_zz, k_zz_over_ks, theta_z for heat along z; see
+    :meth:`netheat.KeffResult.grain_transport`). A periodic cell (``--walls none``) writes phi_x, phi_y, phi_z,
+    the temperature fluctuation per unit gradient along each axis, instead."""
+    st = structure(res.packing)
+    if hasattr(res, "fluctuation"):  # periodic cell: the periodic temperature fluctuation per unit gradient
+        extra = {f"phi_{a}": res.fluctuation[:, k] for k, a in enumerate("xyz")}
+    else:
+        tr = res.grain_transport(st)
+        a = tr["axis"]
+        extra = {"temperature": res.temperature, "Q_flow": tr["Q_flow"],
+                 **{f"k_{a}{c}": tr["k_vector"][:, k] for k, c in enumerate("xyz")},
+                 f"k_{a}{a}_over_ks": tr["k_axis_over_ks"], f"theta_{a}": tr["theta"]}
+    return format_csv(st.columns(extra))

@@ -1,0 +1,78 @@
+"""The 12 nearest neighbours of every grain (S2), in float64, periodic-aware."""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+from ..errors import InputError
+from ..packing import Packing
+
+#: Number of nearest neighbours of (S2): 12, not Voronoi neighbours and not a cutoff radius.
+N_NEIGHBORS = 12
+
+
+def _knn_tree(packing: Packing):
+    """A cKDTree for k-nearest queries and its data: periodic on periodic axes; on the others a finite period
+    so long that no image is nearer than any real grain. (cKDTree's k-NN query finds no neighbours at all
+    when ``boxsize`` mixes finite and infinite periods, as ``Packing._tree`` does; scipy 1.17.)"""
+    x = packing.positions - packing.box.lo
+    per = np.asarray(packing.box.periodic)
+    if not per.any():
+        return cKDTree(x), x
+    x = x - np.where(per, 0.0, x.min(axis=0))
+    span = np.where(per, packing.box.lengths, x.max(axis=0))
+    boxsize = np.where(per, packing.box.lengths, span + 2.0 * float(np.linalg.norm(span)) + 1.0)
+    for a in np.flatnonzero(per):  # cKDTree needs 0 <= x < L
+        x[(x[:, a] < 0) | (x[:, a] >= boxsize[a]), a] = 0.0
+    return cKDTree(x, boxsize=boxsize), x
+
+
+def nearest_neighbors(packing: Packing, k: int = N_NEIGHBORS):
+    """The ``k`` nearest neighbours of every grain by centre distance, excluding itself (S2), periodic-aware.
+
+    Computed in float64 with :class:`scipy.spatial.cKDTree` (minimum image on periodic axes).
+
+    Returns
+    -------
+    neighbors : (N, k) int64 array
+        Indices, nearest first.
+    distance : (N, k) float64 array [m]
+    vectors : (N, k, 3) float64 array [m]
+        From the grain to each neighbour (minimum image).
+
+    Examples
+    --------
+    >>> import netheat as nh
+    >>> nb, dist, vec = nearest_neighbors(nh.gallery.fcc((2, 2, 2), 1e-3))
+    >>> nb.shape, round(float(dist.max()), 12)
+    ((32, 12), 0.002)
+    """
+    n = packing.n_grains
+    if n <= k:
+        raise InputError(f"S6 needs more than {k} grains (the {k} nearest neighbours of each), got {n}",
+                         field="positions", value=n, path=packing.source)
+    tree, x = _knn_tree(packing)
+    dist, idx = tree.query(x, k=k + 1, workers=-1)
+    if not np.all(np.isfinite(dist)):
+        raise InputError(f"could not find {k} neighbours for every grain", field="positions", path=packing.source)
+    # Column 0 is the grain itself unless another centre coincides with it; then drop self wherever it is.
+    first = np.arange(n)
+    if np.array_equal(idx[:, 0], first):
+        idx, dist = idx[:, 1:].astype(np.int64), dist[:, 1:]
+    else:
+        self_col = idx == first[:, None]
+        keep = ~self_col
+        keep[self_col.sum(axis=1) == 0, -1] = False
+        idx = idx[keep].reshape(n, k).astype(np.int64)
+        dist = dist[keep].reshape(n, k)
+    vec = packing.minimum_image(packing.positions[idx] - packing.positions[:, None, :])
+    for a in np.flatnonzero(packing.box.periodic):
+        half = 0.5 * packing.box.lengths[a]
+        if dist[:, -1].max() >= half:
+            i = int(np.argmax(dist[:, -1]))
+            raise InputError(
+                f"the periodic box is too short on {'xyz'[a]} ({packing.box.lengths[a]:.6g} m) for the {k} "
+                f"nearest neighbours of grain {packing.ids[i]} (reach {dist[i, -1]:.6g} m >= half the period)",
+                field="box", ids=[packing.ids[i]], value=float(packing.box.lengths[a]), path=packing.source)
+    return idx, dist, vec

@@ -1,0 +1,203 @@
+"""Steady-state linear solvers for the network system A T = b (SPD), in one registry (:data:`SOLVERS`).
+
+- ``'rs'``: pyamg classical Ruge-Stuben AMG as a CG preconditioner (default; at high conductance contrast it
+  has needed about 3x fewer iterations than smoothed aggregation on packings),
+- ``'sa'``: pyamg smoothed aggregation + CG,
+- ``'jacobi-cg'``: CG with a diagonal preconditioner (scipy),
+- ``'direct'``: sparse LU (scipy SuperLU); exact to rounding, for small and medium systems,
+- ``'auto'``: Jacobi-CG capped at ``AUTO_JACOBI_MAXITER`` iterations, then Ruge-Stuben AMG-CG from where it
+  stopped. On packings at moderate contrast Jacobi-CG was the fastest method at every size (no set-up; see
+  benchmarks/speed_accuracy.md); at high contrast it needs hundreds of iterations and AMG takes over, so the
+  cap bounds the loss to about the cost of the AMG set-up.
+
+Every solve reports its iterations and its true relative residual ||b - A x|| / ||b||, and raises
+:class:`netheat.SolverError` when it does not reach the tolerance. A new solver is one function
+``(A, b, tol, maxiter, x0) -> Attempt`` and one :data:`SOLVERS` entry (docs/extending.md); the CLI's
+``--solver`` choices and :func:`solve_linear` read the registry.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from typing import Callable
+
+import numpy as np
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+
+from ._util import choice
+from .errors import SolverError
+
+#: Iterations of Jacobi-CG that ``solver='auto'`` tries before it switches to Ruge-Stuben AMG-CG.
+AUTO_JACOBI_MAXITER = 300
+
+
+@dataclass
+class SolveStats:
+    """What a linear solve did."""
+
+    solver: str
+    iterations: int
+    residual: float
+    seconds: float
+    setup_seconds: float = 0.0
+    tol: float = 0.0
+    converged: bool = True
+    history: list = field(default_factory=list, repr=False)
+    hierarchy: str = field(default="", repr=False)
+
+
+def _splu(A):
+    """SuperLU of an SPD matrix: minimum-degree ordering on A + A^T and symmetric mode (diagonal pivots),
+    which on packings was 10x faster than SuperLU's defaults and made half the fill."""
+    return spla.splu(sp.csc_matrix(A), permc_spec="MMD_AT_PLUS_A", options={"SymmetricMode": True})
+
+
+def relative_residual(A, x, b) -> float:
+    """||b - A x|| / ||b|| (0 for b = 0 and x = 0)."""
+    nb = np.linalg.norm(b)
+    r = np.linalg.norm(b - A @ x)
+    return float(r / nb) if nb > 0 else float(r)
+
+
+@dataclass
+class Attempt:
+    """What one solver function returns: the iterate and how it was obtained (solve_linear checks it)."""
+
+    x: np.ndarray
+    iterations: int
+    slack: float  # accepted true residual is slack * tol (an iterative solver's own residual is an estimate)
+    setup_seconds: float = 0.0
+    history: list = field(default_factory=list)
+    hierarchy: str = ""
+
+
+def _direct(A, b, tol, maxiter, x0) -> Attempt:
+    """Sparse LU (SuperLU, symmetric mode): exact to rounding, for small and medium systems."""
+    return Attempt(_splu(A).solve(b), 1, 1e3)  # slack: rounding of an ill-conditioned direct solve
+
+
+def _amg(kind):
+    def run(A, b, tol, maxiter, x0) -> Attempt:
+        import pyamg
+        t0 = time.perf_counter()
+        ml = pyamg.ruge_stuben_solver(A) if kind == "rs" else pyamg.smoothed_aggregation_solver(A)
+        setup = time.perf_counter() - t0
+        history = []
+        x = ml.solve(b, x0=x0, tol=tol, maxiter=maxiter or 500, accel="cg", residuals=history)
+        return Attempt(x, max(len(history) - 1, 0), 10.0, setup, history, str(ml))
+    run.__doc__ = ("pyamg classical Ruge-Stuben AMG preconditioning CG" if kind == "rs" else
+                   "pyamg smoothed aggregation AMG preconditioning CG")
+    return run
+
+
+def _jacobi_cg(A, b, tol, maxiter, x0) -> Attempt:
+    """CG with a diagonal (Jacobi) preconditioner (scipy): no set-up."""
+    d = A.diagonal()
+    if np.any(d <= 0):
+        raise SolverError("non-positive diagonal: the matrix is not SPD", solver="jacobi-cg")
+    M = spla.LinearOperator(A.shape, matvec=lambda v: v / d)
+    count = [0]
+
+    def cb(_):
+        count[0] += 1
+
+    x, info = spla.cg(A, b, x0=x0, rtol=tol, atol=0.0, maxiter=maxiter or int(20 * np.sqrt(A.shape[0]) + 1000),
+                      M=M, callback=cb)
+    return Attempt(x, count[0], 10.0)
+
+
+@dataclass(frozen=True)
+class Solver:
+    """A registry entry: the function and a one-line description (shown by ``--help`` and docs)."""
+
+    run: Callable
+    help: str
+
+
+#: name -> Solver. 'auto' is composed in :func:`solve_linear` from 'jacobi-cg' and 'rs'.
+SOLVERS = {
+    "rs": Solver(_amg("rs"), "pyamg classical Ruge-Stuben AMG + CG (default)"),
+    "sa": Solver(_amg("sa"), "pyamg smoothed aggregation AMG + CG"),
+    "jacobi-cg": Solver(_jacobi_cg, "CG with a Jacobi preconditioner (no set-up)"),
+    "direct": Solver(_direct, "sparse LU (SuperLU), exact to rounding"),
+    "auto": Solver(None, f"Jacobi-CG for at most {AUTO_JACOBI_MAXITER} iterations, then Ruge-Stuben AMG + CG"),
+}
+
+
+def solve_linear(A, b, solver: str = "rs", tol: float = 1e-10, maxiter: int | None = None, x0=None):
+    """Solve the SPD system A x = b with a solver of :data:`SOLVERS`.
+
+    Parameters
+    ----------
+    A : (n, n) sparse matrix
+    b : (n,) array
+    solver : str
+        A key of :data:`SOLVERS`: 'rs', 'sa', 'jacobi-cg', 'direct', 'auto'.
+    tol : float
+        Target relative residual ||b - A x|| / ||b||.
+    maxiter : int, optional
+        Iteration cap (default 500 for AMG-CG, 20 n^(1/2) + 1000 for Jacobi-CG).
+
+    Returns
+    -------
+    x : (n,) float64
+    stats : SolveStats
+
+    Raises
+    ------
+    SolverError
+        If the true relative residual exceeds ``tol`` (x 10 for iterative solvers, whose internal residual is
+        a preconditioned or recursive estimate) or the result is not finite.
+
+    Examples
+    --------
+    >>> import scipy.sparse as sp, numpy as np
+    >>> A = sp.diags([-np.ones(99), 2 * np.ones(100), -np.ones(99)], [-1, 0, 1], format="csr")
+    >>> x, st = solve_linear(A, np.ones(100), "rs", tol=1e-12)
+    >>> st.residual < 1e-11
+    True
+    """
+    choice("solver", solver, tuple(SOLVERS))
+    A = sp.csr_matrix(A)
+    b = np.asarray(b, dtype=np.float64)
+    n = A.shape[0]
+    if solver == "auto":
+        t_auto = time.perf_counter()
+        try:
+            x, st = solve_linear(A, b, "jacobi-cg", tol=tol, maxiter=AUTO_JACOBI_MAXITER, x0=x0)
+            st.solver = "auto:jacobi-cg"
+            return x, st
+        except SolverError as exc:
+            x_j = getattr(exc, "x", None)
+            x, st = solve_linear(A, b, "rs", tol=tol, maxiter=maxiter, x0=x_j)
+            st.solver = "auto:jacobi-cg>rs"
+            st.iterations += AUTO_JACOBI_MAXITER
+            st.seconds = time.perf_counter() - t_auto
+            return x, st
+    if n == 0:
+        return np.zeros(0), SolveStats(solver, 0, 0.0, 0.0, tol=tol)
+    if not (np.all(np.isfinite(A.data)) and np.all(np.isfinite(b))):
+        raise SolverError("the system holds NaN or inf", solver=solver)
+    amax = float(np.max(np.abs(A.data))) if A.nnz else 0.0
+    if amax > 0 and not 2.0 ** -400 < amax < 2.0 ** 400:
+        # Extreme conductances (k ~ 1e300) would overflow inside AMG set-up and CG; x is unchanged by scaling
+        # A and b with the same power of two, and so is every relative residual.
+        s = 2.0 ** -float(np.round(np.log2(amax)))
+        return solve_linear(A * s, b * s, solver=solver, tol=tol, maxiter=maxiter, x0=x0)
+    t0 = time.perf_counter()
+    att = SOLVERS[solver].run(A, b, tol, maxiter, x0)
+    seconds = time.perf_counter() - t0
+    x, its = att.x, att.iterations
+    if not np.all(np.isfinite(x)):
+        raise SolverError("the solution is not finite", solver=solver, iterations=its)
+    res = relative_residual(A, x, b)
+    st = SolveStats(solver, its, res, seconds, att.setup_seconds, tol, res <= att.slack * tol, att.history,
+                    att.hierarchy)
+    if not st.converged:
+        err = SolverError(f"no convergence to relative residual {tol:g}", residual=res, iterations=its,
+                          solver=solver)
+        err.x = x  # the last iterate, e.g. a warm start for another method
+        raise err
+    return x, st

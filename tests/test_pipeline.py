@@ -1,0 +1,65 @@
+"""effective_conductivity: dispatch only, one result contract, and no option silently ignored."""
+
+import numpy as np
+import pytest
+
+import netheat as nh
+from netheat.keff import solve_scene
+from netheat.result import Result
+
+GAS = nh.Gas.helium(1e5, 300.0)
+WALLED = nh.gallery.simple_cubic((3, 3, 4), 1.15e-3, gap=1e-6)
+CELL = nh.gallery.simple_cubic((3, 3, 3), 1.15e-3, gap=1e-6, periodic=(True, True, True))
+COMMON_KEYS = {"keff_inflow", "keff_gradient", "heat_inflow", "heat_outflow", "n_grains", "n_units", "n_contacts",
+               "n_gaps", "n_wall_units", "n_floating", "solver", "iterations", "energy_imbalance", "seconds",
+               "solve_seconds", "model", "axis"}
+
+
+@pytest.mark.parametrize("pk, walls", [(WALLED, "box"), (CELL, "none")])
+def test_walled_and_periodic_results_share_one_contract(pk, walls):
+    res = nh.effective_conductivity(pk, nh.materials.GLASS, GAS, walls=walls)
+    assert isinstance(res, Result)
+    d = res.to_dict()
+    assert COMMON_KEYS <= set(d) and d["keff_inflow"] == res.keff and isinstance(res.summary(), str)
+    assert res.heat_axis == "z" and res.packing is pk and res.conductance.model.gas is GAS
+
+
+def test_simple_cubic_keff_is_the_same_walled_and_periodic():
+    """Interior SC chains: keff along z = G / s either way (the walled bed's wall units differ, its bulk not)."""
+    cm = nh.ContactModel(nh.materials.GLASS, GAS)
+    per = solve_scene(CELL, cm, walls="none")
+    G = per.conductance.G[0]
+    s = 2 * 1.15e-3 + 1e-6
+    assert per.keff == pytest.approx(G / s, rel=1e-9)
+
+
+def test_a_contact_model_with_solid_or_gas_is_an_error():
+    cm = nh.ContactModel(nh.materials.GLASS, GAS)
+    with pytest.raises(nh.InputError, match="carries its own solid, gas"):
+        nh.effective_conductivity(WALLED, nh.materials.STEEL304, model=cm)
+    with pytest.raises(nh.InputError, match="gas"):
+        nh.effective_conductivity(WALLED, gas=nh.Gas.air(), model=cm)
+    with pytest.raises(nh.InputError, match="smoluchowski"):
+        nh.effective_conductivity(WALLED, model=cm, smoluchowski=False)
+    r = nh.effective_conductivity(WALLED, model=cm)  # alone it is fine
+    assert r.conductance.model is cm
+
+
+def test_options_a_periodic_cell_cannot_use_are_refused():
+    for kw in ({"delta_T": 2.0}, {"bin_width": 1e-3}):
+        with pytest.raises(nh.InputError, match="periodic cell"):
+            nh.effective_conductivity(CELL, nh.materials.GLASS, GAS, walls="none", **kw)
+
+
+def test_bad_model_and_missing_solid():
+    with pytest.raises(nh.InputError, match="model must be one of bob, contact-radius, auto"):
+        nh.effective_conductivity(WALLED, nh.materials.GLASS, GAS, model="lbm")
+    with pytest.raises(nh.InputError, match="solid must be a netheat.Solid"):
+        nh.effective_conductivity(WALLED)
+
+
+def test_auto_on_a_periodic_cell_reports_its_choice():
+    res = nh.effective_conductivity(CELL, nh.materials.GLASS, nh.Gas.helium(1e9, 300.0), walls="none",
+                                    model="auto")
+    assert res.auto["chosen"] == "no-smoluchowski" and res.auto["error"] < 0.01
+    assert np.isfinite(res.keff)
