@@ -49,12 +49,12 @@ def run_reader(name: str, cases: int, seed: int) -> dict:
             "other": tally["other"], "other_details": details}
 
 
-def run_cli(cases: int) -> dict:
+def run_cli(cases: int, seed: int) -> dict:
     import subprocess
     env = dict(os.environ, NETHEAT_FUZZ_EXAMPLES=str(cases), NETHEAT_FUZZ_TALLY=str(HERE / ".cli_tally.json"),
                NETHEAT_FUZZ_RANDOM="1")
     t0 = time.perf_counter()
-    r = subprocess.run([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider",
+    r = subprocess.run([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", f"--hypothesis-seed={seed}",
                         str(HERE.parent / "tests" / "test_cli_fuzz.py")], env=env, capture_output=True, text=True)
     out = {"pytest_exit": r.returncode, "pytest_tail": r.stdout.strip().splitlines()[-1:],
            "seconds": time.perf_counter() - t0}
@@ -64,6 +64,9 @@ def run_cli(cases: int) -> dict:
         tally.unlink()
     # check_invariant fails the run at the first case outside the invariant (hypothesis then shrinks it).
     out["other"] = 0 if r.returncode == 0 else 1
+    out["hypothesis_seed"] = seed
+    if r.returncode:  # the shrunk failing argument list and its traceback
+        out["other_details"] = [r.stdout[-6000:]]
     return out
 
 
@@ -83,7 +86,7 @@ def main(argv=None):
         res["readers"][name]["seconds"] = round(time.perf_counter() - t, 1)
         print(name, {k: v for k, v in res["readers"][name].items() if k != "other_details"}, flush=True)
     if a.cli:
-        res["cli"] = run_cli(a.cli)
+        res["cli"] = run_cli(a.cli, a.seed)
         print("cli", {k: v for k, v in res["cli"].items() if k != "other_details"}, flush=True)
     tot = collections.Counter()
     for r in res["readers"].values():
