@@ -165,7 +165,8 @@ class KeffResult(Result):
             "residual": st.residual,
             "tol": st.tol,
             "seconds": self.seconds,
-            "solve_seconds": st.seconds,
+            "solve_seconds": st.seconds - st.setup_seconds,
+            "setup_seconds": st.setup_seconds,
             "timings": self.timings,
             "axis": "xyz"[self.axis],
             "length": self.length,
@@ -202,7 +203,7 @@ class KeffResult(Result):
             f"heat in {self.heat_inflow:.6g} W, out {self.heat_outflow:.6g} W, imbalance "
             f"{self.energy_imbalance:.2e}; dT {self.delta_T:g} K over {self.length:.6g} m, area {self.area:.6g} m^2",
             f"solver {d['solver']}: {d['iterations']} iterations, residual {d['residual']:.2e}, "
-            f"{d['solve_seconds']:.3f} s (total {d['seconds']:.3f} s)",
+            f"{d['solve_seconds']:.3f} s + set-up {d['setup_seconds']:.3f} s (total {d['seconds']:.3f} s)",
         ]
         if d["n_alpha_clamped"]:
             lines.append(f"note: {d['n_alpha_clamped']} units had lambda outside the alpha fit's range [4, 1e6]; "
@@ -272,7 +273,7 @@ def grain_heat(units: Units, G, T, T_cold: float, T_hot: float):
 
 
 def walled_conductivity(packing: Packing, model: ContactModel, axis="z", walls: str = "box", delta_T: float = 1.0,
-                        solver: str = "rs", tol: float = 1e-10, balance_tol: float | None = None,
+                        solver: str = "auto", tol: float = 1e-10, balance_tol: float | None = None,
                         bin_width: float | None = None) -> KeffResult:
     """keff of a packing between isothermal hot (upper) and cold walls with a given contact model: one SPD solve.
 
@@ -373,7 +374,7 @@ def walled_conductivity(packing: Packing, model: ContactModel, axis="z", walls: 
 
 
 def solve_scene(packing: Packing, model: ContactModel, axis="z", walls: str = "box", delta_T: float = 1.0,
-                solver: str = "rs", tol: float = 1e-10, balance_tol: float | None = None,
+                solver: str = "auto", tol: float = 1e-10, balance_tol: float | None = None,
                 bin_width: float | None = None):
     """The steady state of a scene with a given contact model: walled (:func:`walled_conductivity`) or, with
     ``walls='none'``, the periodic cell's tensor (:func:`netheat.periodic.periodic_conductivity`).

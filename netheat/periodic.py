@@ -139,7 +139,8 @@ class PeriodicResult(Result):
             "iterations_per_solve": [int(s.iterations) for s in st],
             "residual": float(max(s.residual for s in st)), "tol": float(st[0].tol),
             "energy_imbalance": float(np.max(imb)), "energy_imbalances": imb.tolist(),
-            "seconds": self.seconds, "solve_seconds": float(sum(s.seconds for s in st)), "timings": self.timings,
+            "seconds": self.seconds, "solve_seconds": float(sum(s.seconds - s.setup_seconds for s in st)),
+            "setup_seconds": float(sum(s.setup_seconds for s in st)), "timings": self.timings,
             "axis": "xyz"[a], "model": self.conductance.model.describe(),
         }
 
@@ -156,7 +157,7 @@ class PeriodicResult(Result):
                 f"(total {d['seconds']:.3f} s)")
 
 
-def periodic_conductivity(packing: Packing, model: ContactModel, axis="z", solver: str = "rs",
+def periodic_conductivity(packing: Packing, model: ContactModel, axis="z", solver: str = "auto",
                           tol: float = 1e-10, balance_tol: float | None = None) -> PeriodicResult:
     """The 3x3 keff tensor of a fully periodic packing [W/m/K].
 

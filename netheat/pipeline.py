@@ -27,7 +27,7 @@ def model_choices() -> tuple:
 
 
 def effective_conductivity(packing: Packing, solid: Solid | None = None, gas: Gas | None = None, axis="z",
-                           walls: str = "box", model="bob", delta_T: float | None = None, solver: str = "rs",
+                           walls: str = "box", model="bob", delta_T: float | None = None, solver: str = "auto",
                            tol: float = 1e-10, balance_tol: float | None = None, bin_width: float | None = None,
                            real_contact_radius: bool = True, auto_tolerance: float = 0.01, **model_options):
     """Effective conductivity of a packing between isothermal hot (upper) and cold walls: one SPD solve.

@@ -23,6 +23,7 @@ from dataclasses import dataclass, field
 from typing import Callable
 
 import numpy as np
+import pyamg  # a required dependency: imported here, never inside a timed solve
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
@@ -80,7 +81,6 @@ def _direct(A, b, tol, maxiter, x0) -> Attempt:
 
 def _amg(kind):
     def run(A, b, tol, maxiter, x0) -> Attempt:
-        import pyamg
         t0 = time.perf_counter()
         ml = pyamg.ruge_stuben_solver(A) if kind == "rs" else pyamg.smoothed_aggregation_solver(A)
         setup = time.perf_counter() - t0
@@ -118,11 +118,12 @@ class Solver:
 
 #: name -> Solver. 'auto' is composed in :func:`solve_linear` from 'jacobi-cg' and 'rs'.
 SOLVERS = {
-    "rs": Solver(_amg("rs"), "pyamg classical Ruge-Stuben AMG + CG (default)"),
+    "rs": Solver(_amg("rs"), "pyamg classical Ruge-Stuben AMG + CG"),
     "sa": Solver(_amg("sa"), "pyamg smoothed aggregation AMG + CG"),
     "jacobi-cg": Solver(_jacobi_cg, "CG with a Jacobi preconditioner (no set-up)"),
     "direct": Solver(_direct, "sparse LU (SuperLU), exact to rounding"),
-    "auto": Solver(None, f"Jacobi-CG for at most {AUTO_JACOBI_MAXITER} iterations, then Ruge-Stuben AMG + CG"),
+    "auto": Solver(None, f"Jacobi-CG for at most {AUTO_JACOBI_MAXITER} iterations, then Ruge-Stuben AMG + CG from "
+                         "its last iterate (default: the fastest measured on packings, benchmarks/README.md)"),
 }
 
 

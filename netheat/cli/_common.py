@@ -119,7 +119,7 @@ def add_physics_arguments(p):
     p.add_argument("--audit", action="store_true",
                    help="also solve with each term switched off and report its effect on keff")
     p.add_argument("--no-smoluchowski", action="store_true", help="k_g' = k_g (paper Fig. 12)")
-    p.add_argument("--solver", default="rs", choices=list(SOLVERS),
+    p.add_argument("--solver", default="auto", choices=list(SOLVERS),
                    help="; ".join(f"{k}: {v.help}" for k, v in SOLVERS.items()))
     p.add_argument("--tol", type=TOL, default=1e-10, help="relative residual target, in (0, 1)")
     p.add_argument("--delta-t", type=DELTA_T, default=None,
