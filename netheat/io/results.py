@@ -23,7 +23,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import InputError
-from ._common import atomic_write_text, sidecar_path, write_sidecar
+from ._common import atomic_write_text, write_pair
 from .lammps_dump import format_dump
 
 XYZ_EXT = (".xyz", ".extxyz")
@@ -120,15 +120,10 @@ def write_results(packing, columns: dict, path, overwrite: bool = False, comment
     if p.suffix.lower() in XYZ_EXT:
         return atomic_write_text(p, format_extxyz(packing, cols, comment), overwrite=overwrite)
     cols = _check_columns(packing, cols)
-    side = sidecar_path(p)
-    if side.exists() and not overwrite:  # check before writing anything: no half-written pair
-        raise InputError(f"{side} exists; pass overwrite=True (CLI: --overwrite) to replace it", field="out",
-                         value=str(side))
     step = packing.metadata.get("timestep", 0)
     extra = {k: (a.astype(np.int64) if a.dtype == bool else a) for k, a in cols.items()}
-    out = atomic_write_text(p, format_dump(packing, step, extra), overwrite=overwrite)
-    write_sidecar(packing, out, overwrite=overwrite)
-    return out
+    # the pair is written as write_packing writes it: sidecar (with the file's signature) first, then the file
+    return write_pair(packing, p, format_dump(packing, step, extra), overwrite)
 
 
 def write_structure_results(packing, columns: dict, path, overwrite: bool = False):
