@@ -10,20 +10,13 @@ from typing import Callable
 
 import numpy as np
 
+from ._util import positive
 from .errors import InputError
 
 #: Boltzmann constant [J/K].
 K_B = 1.380649e-23
 #: Largest accepted molar mass of a solid [kg/mol]: a guard against units slips (g/mol given as kg/mol).
 MAX_MOLAR_MASS = 10.0
-
-
-def _positive(name, value, allow_zero=False):
-    v = float(value)
-    if not np.isfinite(v) or v < 0 or (v == 0 and not allow_zero):
-        raise InputError(f"{name} must be {'non-negative' if allow_zero else 'positive'} and finite, got {value!r}",
-                         field=name, value=value)
-    return v
 
 
 @dataclass(frozen=True)
@@ -121,14 +114,14 @@ class Solid:
     source: str = ""
 
     def __post_init__(self):
-        _positive("k", self.k)
-        _positive("E", self.E)
-        _positive("molar_mass", self.molar_mass)
+        positive("k", self.k)
+        positive("E", self.E)
+        positive("molar_mass", self.molar_mass)
         if self.molar_mass > MAX_MOLAR_MASS:
             raise InputError(f"molar_mass is in kg/mol; {self.molar_mass!r} is above {MAX_MOLAR_MASS:g} kg/mol "
                              "(SiO2 is 0.06008)", field="molar_mass", value=self.molar_mass)
-        _positive("density", self.density)
-        _positive("heat_capacity", self.heat_capacity)
+        positive("density", self.density)
+        positive("heat_capacity", self.heat_capacity)
         if not -1.0 < float(self.nu) < 0.5:
             raise InputError(f"Poisson's ratio nu must lie in (-1, 0.5), got {self.nu!r}", field="nu", value=self.nu)
         if self.k_of_T is not None and not callable(self.k_of_T):
@@ -139,7 +132,7 @@ class Solid:
         """The solid with k evaluated at ``temperature`` [K] (unchanged if k does not depend on T)."""
         if self.k_of_T is None:
             return self
-        T = _positive("temperature", temperature)
+        T = positive("temperature", temperature)
         return replace(self, k=float(self.k_of_T(T)))
 
     @property
@@ -314,11 +307,11 @@ class Gas:
     molar_mass: float
 
     def __post_init__(self):
-        _positive("pressure", self.pressure, allow_zero=True)
-        _positive("temperature", self.temperature)
-        _positive("k", self.k)
-        _positive("d_g", self.d_g)
-        _positive("molar_mass", self.molar_mass)
+        positive("pressure", self.pressure, allow_zero=True)
+        positive("temperature", self.temperature)
+        positive("k", self.k)
+        positive("d_g", self.d_g)
+        positive("molar_mass", self.molar_mass)
 
     @classmethod
     def make(cls, name: str, pressure: float = 101325.0, temperature: float = 293.15) -> "Gas":
@@ -327,7 +320,7 @@ class Gas:
         if key not in GASES:
             raise InputError(f"unknown gas {name!r}; known: {', '.join(GASES)}", field="gas", value=name)
         g = GASES[key]
-        T = _positive("temperature", temperature)
+        T = positive("temperature", temperature)
         try:
             k = float(g["k_of_T"](T))
         except OverflowError:
@@ -335,7 +328,7 @@ class Gas:
         if not (np.isfinite(k) and k > 0):
             raise InputError(f"the {key} conductivity fit (M6)/(M7) gives k_g = {k:g} W/m/K at T = {T:g} K: that "
                              "temperature is outside what the fit can describe", field="temperature", value=T)
-        return cls(key, _positive("pressure", pressure, allow_zero=True), T, k, g["d_g"], g["molar_mass"])
+        return cls(key, positive("pressure", pressure, allow_zero=True), T, k, g["d_g"], g["molar_mass"])
 
     @classmethod
     def helium(cls, pressure: float = 101325.0, temperature: float = 293.15) -> "Gas":
