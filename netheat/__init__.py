@@ -22,9 +22,10 @@ from .materials import Gas, Solid
 from .microstructure import Structure, structure
 from .packing import Box, Cylinder, Packing, PlaneWall
 from .periodic import PeriodicResult
-from .pipeline import effective_conductivity
+from .pipeline import effective_conductivity, sweep
 from .result import Result
+from .sweeps import SweepResult
 
-__all__ = ["effective_conductivity", "KeffResult", "PeriodicResult", "Result", "ContactModel", "Packing", "Box",
+__all__ = ["effective_conductivity", "sweep", "SweepResult", "KeffResult", "PeriodicResult", "Result", "ContactModel", "Packing", "Box",
            "Cylinder", "PlaneWall", "read_packing", "write_packing", "Solid", "Gas", "materials", "gallery", "io",
            "plot", "structure", "Structure", "InputError", "SolverError", "NetheatError", "__version__"]

@@ -168,6 +168,41 @@ def bob_contact(k_s, k_g, lam, r_ij, r_cont):
     return out
 
 
+def bob_contact_parts(k_s, k_g, lam, r_ij, r_cont):
+    """(M17)-(M19) H_cont of contacting units and its solid-contact term together [W/K]: what
+    :func:`bob_contact` and :func:`bob_contact_solid_part` give, with beta and its ranges worked out once.
+
+    Examples
+    --------
+    >>> H, Hs = bob_contact_parts(1.2, 0.151057, 7.94401, 1.15e-3, 50e-6)  # model.md section 11, case B
+    >>> round(float(H), 7), bool(0 < Hs < H)
+    (0.0022731, True)
+    """
+    k_s, k_g, lam, r_ij, r_cont = np.broadcast_arrays(
+        *(np.asarray(x, dtype=np.float64) for x in (k_s, k_g, lam, r_ij, r_cont)))
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        beta = np.where(k_g > 0, lam * r_cont / r_ij, np.inf)
+    H = np.empty(k_s.shape)
+    Hs = np.empty(k_s.shape)
+    lo = beta < BETA_LOW
+    hi = beta > BETA_HIGH
+    mid = ~(lo | hi)
+    kg, r = k_g[lo], r_ij[lo]
+    H[lo] = _h_small(kg, lam[lo], r, beta[lo])
+    Hs[lo] = np.pi * kg * r * 0.22 * beta[lo] ** 2
+    H[hi] = _h_large(k_s[hi], k_g[hi], r_ij[hi], r_cont[hi])
+    Hs[hi] = 2.0 * k_s[hi] * r_cont[hi]
+    if np.any(mid):
+        kg, lm, r, ks, bm = k_g[mid], lam[mid], r_ij[mid], k_s[mid], beta[mid]
+        h1 = _h_small(kg, lm, r, 1.0)
+        h100 = _h_large(ks, kg, r, BETA_HIGH * r / lm)  # H_large(beta = 100): r_cont = 100 r_ij / lambda
+        H[mid] = h1 + (bm - BETA_LOW) * (h100 - h1) / (BETA_HIGH - BETA_LOW)
+        a1 = np.pi * kg * r * 0.22
+        a100 = 2.0 * ks * BETA_HIGH * r / lm
+        Hs[mid] = a1 + (bm - BETA_LOW) * (a100 - a1) / (BETA_HIGH - BETA_LOW)
+    return H, Hs
+
+
 def bob_contact_solid_part(k_s, k_g, lam, r_ij, r_cont):
     """The solid-contact term of (M18)-(M19): pi k_g r_ij A_c with A_c = 0.22 beta^2 (beta < 1), 2 beta / pi
     (beta > 100, i.e. 2 k_s r_cont) and the same straight line in beta in between [W/K].
@@ -342,6 +377,19 @@ def contact_radius_conductances(units, model: ContactModel) -> Conductances:
                         np.full(M, np.inf), np.ones(M), r_cont, model)
 
 
+def _feature_length_of(units, model: ContactModel, r_cont, contact, gap):
+    """L_f of every unit (M11)-(M14): geometry only, so it is kept on the units for the next condition of a
+    sweep (same contact-radius scale and wall rule)."""
+    cache = units.__dict__.setdefault("_feature_length", {})
+    key = (float(model.contact_radius_scale), bool(model.wall_includes_h))
+    if key not in cache:
+        L_f = feature_length(units.r_i, units.r_j, units.r_eff, np.where(contact, r_cont, 0.0), gap,
+                             model.wall_includes_h)
+        L_f.setflags(write=False)
+        cache[key] = L_f
+    return cache[key]
+
+
 def bob_conductances(units, model: ContactModel) -> Conductances:
     """The paper's modified BOB unit (M1)-(M23): 1/G = 1/H_cont + R_cyl,i + R_cyl,j [W/K].
 
@@ -361,8 +409,7 @@ def bob_conductances(units, model: ContactModel) -> Conductances:
     M = units.n_units
 
     gap = np.maximum(units.gap, 0.0)
-    L_f = feature_length(units.r_i, units.r_j, units.r_eff, np.where(contact, r_cont, 0.0), gap,
-                         model.wall_includes_h)
+    L_f = _feature_length_of(units, model, r_cont, contact, gap)
     if not model.gas_terms or gas.is_vacuum:
         k_g = np.zeros(M)
         Kn = np.full(M, np.inf)
@@ -383,9 +430,9 @@ def bob_conductances(units, model: ContactModel) -> Conductances:
     H = np.empty(M)
     sep = ~contact
     H[sep] = bob_separated(k_g[sep], lam[sep], units.r_ij[sep], gap[sep])
-    H[contact] = bob_contact(k_s, k_g[contact], lam[contact], units.r_ij[contact], r_cont[contact])
     H_solid = np.zeros(M)
-    H_solid[contact] = bob_contact_solid_part(k_s, k_g[contact], lam[contact], units.r_ij[contact], r_cont[contact])
+    H[contact], H_solid[contact] = bob_contact_parts(k_s, k_g[contact], lam[contact], units.r_ij[contact],
+                                                     r_cont[contact])
 
     outside = (lam < ALPHA_LAMBDA_RANGE[0]) | (lam > ALPHA_LAMBDA_RANGE[1])
     n_out = int(np.count_nonzero(outside & (H > 0)))

@@ -12,10 +12,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from .errors import InputError, format_ids
-from .packing import Packing, PlaneWall, axis_index
+from .packing import UNIT_ETA, Packing, PlaneWall, axis_index
 
 #: Cutoff factor eta of (M5): h_cutoff = eta r_ij.
-ETA = 0.5
+ETA = UNIT_ETA
 
 #: Wall roles in a Units object.
 COLD, HOT = 0, 1
@@ -181,9 +181,9 @@ def find_units(packing: Packing, axis="z", walls: str = "box", eta: float = ETA)
     """
     tw = None if walls == "none" else thermal_walls(packing, axis, walls)
     pos, rad = packing.positions, packing.radii
-    rmax = float(rad.max())
-    # r_ij <= 2 max(r), so D <= r_i + r_j + eta r_ij <= (2 + 2 eta) rmax bounds every candidate.
-    i, j, D = packing.pairs_within((2.0 + 2.0 * eta) * rmax)
+    # Every candidate lies within packing.neighbour_cutoff(eta); at eta <= ETA this filters the pair list that
+    # the packing's validation already made (one tree query in all).
+    i, j, D = packing.pairs_within(packing.neighbour_cutoff(max(float(eta), ETA)))
     ri, rj = rad[i], rad[j]
     r_ij = 2.0 * ri * rj / (ri + rj)
     d = ri + rj - D

@@ -10,22 +10,29 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass, field
+from functools import cached_property
 
 import numpy as np
 
 from .conductance import ContactModel, Conductances, conductances
 from .errors import InputError, SolverError
-from .network import Network, assemble
+from .network import AssemblyPlan, Network, assemble
 from .packing import Packing, axis_index
 from .solvers import SolveStats, solve_linear
 from .contact_units import COLD, HOT, Units, find_units
 from .microstructure import structure as compute_structure
 from .pathways import pathway_shares
-from .periodic import periodic_conductivity
+from .periodic import PERIODIC_TOL, periodic_conductivity
 from .result import Result
 
 #: Smallest wall temperature difference, relative to the gas temperature (float64 resolution of T -+ dT/2).
 DELTA_T_MIN = 1e-6
+
+#: Default relative residual of the walled system A theta = g_hot, theta = (T - T_cold) / delta_T. At 1e-8
+#: keff (an energy of the solution, error ~ residual^2) is exact to ~1e-14 and every grain temperature to
+#: ~1e-8 delta_T (benchmarks/everyday_path.md: better on both counts than the former 1e-10 on absolute
+#: temperatures, with 15-20 % fewer iterations).
+DEFAULT_TOL = 1e-8
 
 
 @dataclass
@@ -43,8 +50,6 @@ class KeffResult(Result):
     energy_imbalance: float
     temperature: np.ndarray
     unit_heat: np.ndarray
-    heat_flow: np.ndarray
-    heat_moment: np.ndarray
     gradient: float
     bin_positions: np.ndarray
     bin_temperatures: np.ndarray
@@ -87,6 +92,20 @@ class KeffResult(Result):
         return self.packing.ids[self.network.floating]
 
     # ----------------------------------------------------------------- grain scale
+    @cached_property
+    def _flow_moment(self):
+        return grain_flow(self.units, self.unit_heat)
+
+    @property
+    def heat_flow(self) -> np.ndarray:
+        """(M31) Heat flow through each grain [W] (computed on first use)."""
+        return self._flow_moment[0]
+
+    @property
+    def heat_moment(self) -> np.ndarray:
+        """(N, 3) first moment sum_c x_c Q_c^in of each grain's heat inflow [W m] (M28), on first use."""
+        return self._flow_moment[1]
+
     def grain_conductivity(self, voronoi_volume) -> np.ndarray:
         """(M28)-(M29) k_a = n_i sum_c x_c Q_c^in / G per grain, (N, 3) [W/m/K], n_i = 1/V_Voronoi,i.
 
@@ -181,9 +200,9 @@ class KeffResult(Result):
             **({"auto": self.auto} if self.auto is not None else {}),
         }
 
-    @property
+    @cached_property
     def pathways(self) -> dict:
-        """Heat shares by pathway (:func:`netheat.pathways.pathway_shares`)."""
+        """Heat shares by pathway (:func:`netheat.pathways.pathway_shares`), computed once."""
         return pathway_shares(self)
 
     @property
@@ -250,15 +269,27 @@ def gradient_fit(positions_axis, temperature, bin_width: float, lo: float):
     return float(np.polyfit(zm, Tm, 1)[0]), zm, Tm
 
 
-def grain_heat(units: Units, G, T, T_cold: float, T_hot: float):
-    """Heat per unit (from i to j, or from i into its wall) [W], and per grain: Q_flow (M31) and the first
-    moment sum_c x_c Q_c^in [W m] of (M28)."""
-    n = units.n_grains
+def unit_heat(units: Units, G, T, T_cold: float, T_hot: float) -> np.ndarray:
+    """(M23) Heat per unit, from grain i to j or from i into its wall [W] (0 through units with G = 0)."""
     gg = units.wall < 0
     Tw = np.where(units.wall == HOT, T_hot, T_cold)
     Tj = np.where(gg, T[np.where(gg, units.j, 0)], Tw)
     q = np.asarray(G) * (T[units.i] - Tj)
-    q = np.where(np.asarray(G) > 0, q, 0.0)  # no NaN from floating grains through zero-conductance units
+    return np.where(np.asarray(G) > 0, q, 0.0)  # no NaN from floating grains through zero-conductance units
+
+
+def grain_heat(units: Units, G, T, T_cold: float, T_hot: float):
+    """Heat per unit (from i to j, or from i into its wall) [W], and per grain: Q_flow (M31) and the first
+    moment sum_c x_c Q_c^in [W m] of (M28)."""
+    q = unit_heat(units, G, T, T_cold, T_hot)
+    return (q,) + grain_flow(units, q)
+
+
+def grain_flow(units: Units, q):
+    """Per grain, from the unit heats q [W]: Q_flow (M31) [W] and the first moment sum_c x_c Q_c^in [W m]
+    of (M28)."""
+    n = units.n_grains
+    gg = units.wall < 0
     q_in_i = -q
     flow = np.bincount(units.i, np.maximum(q_in_i, 0.0), n)
     jj = units.j[gg]
@@ -269,11 +300,11 @@ def grain_heat(units: Units, G, T, T_cold: float, T_hot: float):
         # For grain j the contact point is x_c - D n from its centre, and it receives +q.
         xj = units.x_contact[gg, a] - units.distance[gg] * units.normal[gg, a]
         mom[:, a] += np.bincount(jj, xj * q[gg], n)
-    return q, flow, mom
+    return flow, mom
 
 
 def walled_conductivity(packing: Packing, model: ContactModel, axis="z", walls: str = "box", delta_T: float = 1.0,
-                        solver: str = "auto", tol: float = 1e-10, balance_tol: float | None = None,
+                        solver: str = "auto", tol: float | None = None, balance_tol: float | None = None,
                         bin_width: float | None = None) -> KeffResult:
     """keff of a packing between isothermal hot (upper) and cold walls with a given contact model: one SPD solve.
 
@@ -290,10 +321,10 @@ def walled_conductivity(packing: Packing, model: ContactModel, axis="z", walls: 
         Wall temperature difference [K]; the walls sit at T_gas -+ delta_T/2.
     solver : str
         A key of :data:`netheat.solvers.SOLVERS`.
-    tol : float
-        Relative residual target.
+    tol : float, optional
+        Relative residual target of A theta = g_hot (default :data:`DEFAULT_TOL`).
     balance_tol : float, optional
-        Largest accepted |Q_in - Q_out| / Q_in; default max(1e-6, 1e4 tol) (the imbalance of a solve at
+        Largest accepted |Q_in - Q_out| / Q_in; default max(1e-6, 100 tol) (the imbalance of a solve at
         relative residual tol is bounded by sqrt(n / n_hot) tol).
     bin_width : float, optional
         Temperature bin width for [2-17] (default: the mean grain diameter).
@@ -318,28 +349,108 @@ def walled_conductivity(packing: Packing, model: ContactModel, axis="z", walls: 
     0.4212
     """
     t0 = time.perf_counter()
-    cm = model
+    check_delta_T(delta_T, model.gas.temperature)
+    if walls == "none":
+        raise InputError("walls='none' is the periodic cell: use solve_scene or netheat.periodic", field="walls",
+                         value=walls)
+    units = find_units(packing, axis, walls)
+    return walled_from_units(packing, units, model, delta_T=delta_T, solver=solver, tol=tol,
+                             balance_tol=balance_tol, bin_width=bin_width, started=t0)
+
+
+def check_delta_T(delta_T: float, T_gas: float) -> None:
+    """Raise InputError unless the walls T_gas -+ delta_T/2 are positive and resolvable in float64 [K]."""
     if not (np.isfinite(delta_T) and delta_T > 0):
         raise InputError(f"delta_T must be positive, got {delta_T}", field="delta_T", value=delta_T)
-    T_gas = cm.gas.temperature
     if not DELTA_T_MIN * T_gas <= delta_T < 2.0 * T_gas:
         # Above 2 T_gas the cold wall is below 0 K; below 1e-6 T_gas the wall temperatures T_gas -+ delta_T/2
         # differ by too few float64 digits for the energy balance (roundoff ~ 2e-16 T_gas / delta_T).
         raise InputError(f"delta_T = {delta_T:g} K must lie in [{DELTA_T_MIN:g} T, 2 T) for the gas temperature "
                          f"T = {T_gas:g} K (the walls sit at T -+ delta_T/2)", field="delta_T", value=delta_T)
-    if walls == "none":
-        raise InputError("walls='none' is the periodic cell: use solve_scene or netheat.periodic", field="walls",
-                         value=walls)
-    timings = {}
-    units = find_units(packing, axis, walls)
-    t1 = time.perf_counter()
-    timings["units"] = t1 - t0
+
+
+def warm_start(A, b, fields) -> np.ndarray:
+    """The Galerkin start for A x = b in the span of a few fields and a uniform one: x0 = V (V^T A V)^-1 V^T b,
+    the best combination in the energy norm of A (k + 1 mat-vecs for k fields).
+
+    Parameters
+    ----------
+    A : (n, n) sparse SPD matrix
+    b : (n,) array
+    fields : (k, n) array
+        E.g. the solutions of neighbouring conditions of a sweep.
+
+    Examples
+    --------
+    >>> import scipy.sparse as sp
+    >>> A = sp.diags([-np.ones(4), 2 * np.ones(5), -np.ones(4)], [-1, 0, 1], format="csr")
+    >>> b = np.ones(5)
+    >>> exact = np.linalg.solve(A.toarray(), b)
+    >>> bool(np.allclose(warm_start(A, b, np.stack([exact, exact ** 2])), exact))
+    True
+    """
+    V = np.atleast_2d(np.asarray(fields, dtype=np.float64))
+    Q, _ = np.linalg.qr(np.vstack([np.ones(V.shape[1]), V]).T)
+    AQ = np.column_stack([A @ Q[:, k] for k in range(Q.shape[1])])
+    c = np.linalg.lstsq(Q.T @ AQ, Q.T @ b, rcond=1e-12)[0]
+    return Q @ c
+
+
+def energy_rescale(A, b, x) -> np.ndarray:
+    """x scaled by c = b.x / x.A.x, the Galerkin solution of A x = b in span{x} (one mat-vec).
+
+    Its error e = x* - c x is then A-orthogonal to c x, so b.x* - b.(c x) = e.A.e: the heat through the walls,
+    linear in b.x, is exact to the square of the error whatever the solve started from (a CG run from 0 has
+    c = 1 already; one from a warm start does not).
+
+    Examples
+    --------
+    >>> import scipy.sparse as sp
+    >>> A = sp.diags([-np.ones(4), 2 * np.ones(5), -np.ones(4)], [-1, 0, 1], format="csr")
+    >>> b = np.ones(5); x = np.linalg.solve(A.toarray(), b)
+    >>> bool(np.allclose(energy_rescale(A, b, 1.01 * x), x))
+    True
+    """
+    xAx = float(x @ (A @ x))
+    return x * (float(b @ x) / xAx) if xAx > 0 else x
+
+
+def walled_from_units(packing: Packing, units: Units, model: ContactModel, delta_T: float = 1.0,
+                      solver: str = "auto", tol: float | None = None, balance_tol: float | None = None,
+                      bin_width: float | None = None, plan: AssemblyPlan | None = None, x0=None,
+                      started: float | None = None) -> KeffResult:
+    """The walled solve of :func:`walled_conductivity` from units already found: conductances, assembly,
+    solve, keff. What a sweep repeats per condition.
+
+    ``plan`` (an :class:`~netheat.network.AssemblyPlan`, e.g. ``result.network.plan`` of an earlier solve of
+    the same units) is reused when the same units conduct; ``x0`` is a warm start: one temperature per grain
+    [K], shape (N,), or several such fields, shape (k, N), combined by :func:`warm_start` (NaN where unknown,
+    e.g. the floating grains of an earlier solve). The system solved is A theta = g_hot for
+    theta = (T - T_cold) / delta_T; ``tol`` is its relative residual.
+
+    Examples
+    --------
+    >>> import netheat as nh
+    >>> from netheat.contact_units import find_units
+    >>> pk = nh.gallery.simple_cubic((3, 3, 5), radius=1.15e-3, gap=1e-6)
+    >>> u = find_units(pk)
+    >>> cm = nh.ContactModel(nh.materials.GLASS, nh.Gas.helium(1e5, 300.0))
+    >>> r1 = walled_from_units(pk, u, cm)
+    >>> r2 = walled_from_units(pk, u, cm.replace(gas=nh.Gas.helium(1e3, 300.0)), plan=r1.network.plan)
+    >>> round(r1.keff_inflow, 4), r2.keff_inflow < r1.keff_inflow
+    (0.4212, True)
+    """
+    t0 = time.perf_counter() if started is None else started
+    t_units = time.perf_counter()
+    cm = model
+    check_delta_T(delta_T, cm.gas.temperature)
+    timings = {"units": t_units - t0} if started is not None else {}
     cond = conductances(units, cm)
     t2 = time.perf_counter()
-    timings["conductances"] = t2 - t1
+    timings["conductances"] = t2 - t_units
     T_cold = cm.gas.temperature - delta_T / 2.0
     T_hot = cm.gas.temperature + delta_T / 2.0
-    net = assemble(units, cond.G, T_cold, T_hot)
+    net = assemble(units, cond.G, T_cold, T_hot, plan=plan)
     t3 = time.perf_counter()
     timings["assembly"] = t3 - t2
     hot_ok = np.any((units.wall == HOT) & (cond.G > 0) & net.active[units.i])
@@ -349,15 +460,29 @@ def walled_conductivity(packing: Packing, model: ContactModel, axis="z", walls: 
             f"no conducting path joins the hot and cold walls ({net.n_floating} of {packing.n_grains} grains "
             f"float, hot wall reached: {bool(hot_ok)}, cold wall reached: {bool(cold_ok)}); keff = 0 for this "
             "scene (in vacuum only overlapping contacts conduct)", solver=solver)
-    x, stats = solve_linear(net.A, net.b, solver=solver, tol=tol)
+    # Solved for theta = (T - T_cold) / delta_T, A theta = g_hot: the relative residual then measures the
+    # heat drive, not the absolute temperature (~300 K of offset for 1 K across the bed), and keff, an energy
+    # of the solution, converges as the square of the residual (benchmarks/everyday_path.md).
+    theta0 = None
+    if x0 is not None:
+        V = np.atleast_2d(np.asarray(x0, dtype=np.float64))
+        if V.ndim != 2 or V.shape[1] != packing.n_grains:
+            raise InputError(f"x0 must hold one temperature per grain, shape ({packing.n_grains},) or (k, "
+                             f"{packing.n_grains}), got {np.shape(x0)}", field="x0", value=str(np.shape(x0)))
+        V = (V[:, net.active] - T_cold) / delta_T
+        V = np.where(np.isfinite(V), V, 0.5)  # grains that floated in an earlier solve
+        theta0 = V[0] if V.shape[0] == 1 else warm_start(net.A, net.g_hot, V)
+    tol = DEFAULT_TOL if tol is None else tol
+    theta, stats = solve_linear(net.A, net.g_hot, solver=solver, tol=tol, x0=theta0)
+    theta = energy_rescale(net.A, net.g_hot, theta)
     t4 = time.perf_counter()
     timings["solve"] = t4 - t3
-    T = net.full_temperature(x)
-    q, flow, mom = grain_heat(units, cond.G, T, T_cold, T_hot)
+    T = net.full_temperature(T_cold + delta_T * theta)
+    q = unit_heat(units, cond.G, T, T_cold, T_hot)
     Q_in = float(-np.sum(q[units.wall == HOT]))
     Q_out = float(np.sum(q[units.wall == COLD]))
     imbalance = abs(Q_in - Q_out) / abs(Q_in) if Q_in != 0 else float("inf")
-    btol = max(1e-6, 1e4 * tol) if balance_tol is None else balance_tol
+    btol = max(1e-6, 1e2 * tol) if balance_tol is None else balance_tol
     if not imbalance <= btol:
         raise SolverError(f"energy balance failed: |Q_in - Q_out| / Q_in = {imbalance:.3e} > {btol:g}",
                           residual=stats.residual, energy_imbalance=imbalance, iterations=stats.iterations,
@@ -369,12 +494,12 @@ def walled_conductivity(packing: Packing, model: ContactModel, axis="z", walls: 
     slope, zb, Tb = gradient_fit(packing.positions[:, tw.axis], T, w, tw.cold)
     keff_grad = Q_in / (area * slope) if slope > 0 else float("nan")  # [2-17] (M26)
     timings["analysis"] = time.perf_counter() - t4
-    return KeffResult(keff_in, keff_grad, Q_in, Q_out, imbalance, T, q, flow, mom, slope, zb, Tb, tw.axis,
+    return KeffResult(keff_in, keff_grad, Q_in, Q_out, imbalance, T, q, slope, zb, Tb, tw.axis,
                       tw.length, area, delta_T, units, cond, net, stats, packing, time.perf_counter() - t0, timings)
 
 
 def solve_scene(packing: Packing, model: ContactModel, axis="z", walls: str = "box", delta_T: float = 1.0,
-                solver: str = "auto", tol: float = 1e-10, balance_tol: float | None = None,
+                solver: str = "auto", tol: float | None = None, balance_tol: float | None = None,
                 bin_width: float | None = None):
     """The steady state of a scene with a given contact model: walled (:func:`walled_conductivity`) or, with
     ``walls='none'``, the periodic cell's tensor (:func:`netheat.periodic.periodic_conductivity`).
@@ -393,9 +518,10 @@ def solve_scene(packing: Packing, model: ContactModel, axis="z", walls: str = "b
         if delta_T != 1.0 or bin_width is not None:
             raise InputError("a periodic cell (walls='none') imposes a unit gradient: delta_T and bin_width do not "
                              "apply", field="walls", value=walls)
-        return periodic_conductivity(packing, model, axis=axis, solver=solver, tol=tol, balance_tol=balance_tol)
+        return periodic_conductivity(packing, model, axis=axis, solver=solver,
+                                     tol=PERIODIC_TOL if tol is None else tol, balance_tol=balance_tol)
     return walled_conductivity(packing, model, axis=axis, walls=walls, delta_T=delta_T, solver=solver, tol=tol,
                                balance_tol=balance_tol, bin_width=bin_width)
 
 
-__all__ = ["walled_conductivity", "solve_scene", "KeffResult", "gradient_fit", "grain_heat"]
+__all__ = ["walled_conductivity", "walled_from_units", "warm_start", "energy_rescale", "check_delta_T", "solve_scene", "KeffResult", "gradient_fit", "grain_heat", "unit_heat", "grain_flow"]

@@ -340,6 +340,21 @@ class Gas:
         """Air (M7): d_g = 3.66e-10 m, M = 28.96 g/mol."""
         return cls.make("air", pressure, temperature)
 
+    @classmethod
+    def grid(cls, name: str = "helium", pressures=(101325.0,), temperatures=(293.15,)) -> list:
+        """One gas per (temperature, pressure) pair, temperature-major: the conditions of a sweep.
+
+        Examples
+        --------
+        >>> [(g.pressure, g.temperature) for g in Gas.grid("helium", [10.0, 1e5], [300.0, 500.0])]
+        [(10.0, 300.0), (100000.0, 300.0), (10.0, 500.0), (100000.0, 500.0)]
+        """
+        ps, ts = list(np.atleast_1d(pressures)), list(np.atleast_1d(temperatures))
+        if not ps or not ts:
+            raise InputError("a gas grid needs at least one pressure and one temperature", field="pressures",
+                             value=len(ps))
+        return [cls.make(name, float(p), float(t)) for t in ts for p in ps]
+
     @property
     def is_vacuum(self) -> bool:
         return self.pressure == 0.0

@@ -8,6 +8,7 @@ scipy.sparse.csgraph, reported, and left out of the solve (their temperature is 
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
@@ -53,6 +54,8 @@ class Network:
         Wall temperatures [K].
     g_cold, g_hot : (n,) float64
         Each active grain's total conductance to the cold and to the hot wall [W/K].
+    plan : AssemblyPlan
+        The sparsity this system was filled into (reusable for other conductances of the same units).
     """
 
     A: sp.csr_matrix
@@ -65,6 +68,7 @@ class Network:
     T_hot: float
     g_cold: np.ndarray
     g_hot: np.ndarray
+    plan: "AssemblyPlan | None" = dataclasses.field(default=None, repr=False)
 
     def wall_heat(self, x):
         """(Q_in, Q_out) [W]: heat from the hot wall into the grains and from the grains into the cold wall,
@@ -102,11 +106,123 @@ def laplacian(n: int, i, j, G) -> sp.csr_matrix:
     return (sp.diags(deg) - W).tocsr()
 
 
-def assemble(units, G, T_cold: float = 0.0, T_hot: float = 1.0) -> Network:
+@dataclass(frozen=True, eq=False)
+class AssemblyPlan:
+    """The sparsity of A for one set of conducting units, worked out once and filled for any G of that set.
+
+    A sweep over gas pressure or temperature changes every conductance but not which units conduct (in a gas
+    every unit does), so components, the active grains and the CSR structure are built once and each new G is
+    scattered into place (:meth:`fill`). Build one with :func:`assembly_plan`.
+
+    Attributes
+    ----------
+    conducting : (M,) bool
+        The units with G > 0 this plan was built for (grain-grain and grain-wall).
+    active, index, floating, n_floating_clusters
+        As in :class:`Network`.
+    indptr, indices : CSR structure of A over the active grains (sorted column indices).
+    """
+
+    conducting: np.ndarray
+    active: np.ndarray
+    index: np.ndarray
+    floating: np.ndarray
+    n_floating_clusters: int
+    indptr: np.ndarray
+    indices: np.ndarray
+    _edge_units: np.ndarray = dataclasses.field(repr=False)  # active grain-grain units (into the unit arrays)
+    _wall_units: np.ndarray = dataclasses.field(repr=False)  # conducting grain-wall units
+    _hot: np.ndarray = dataclasses.field(repr=False)  # which of _wall_units is on the hot wall
+    _a: np.ndarray = dataclasses.field(repr=False)  # reduced index of grain i of each edge
+    _b: np.ndarray = dataclasses.field(repr=False)  # reduced index of grain j
+    _w: np.ndarray = dataclasses.field(repr=False)  # reduced index of the grain of each wall unit
+    _pos_ab: np.ndarray = dataclasses.field(repr=False)  # CSR position of entry (a, b) of each edge
+    _pos_ba: np.ndarray = dataclasses.field(repr=False)
+    _pos_diag: np.ndarray = dataclasses.field(repr=False)  # CSR position of each diagonal entry
+
+    @property
+    def n(self) -> int:
+        """Size of the reduced system (active grains)."""
+        return int(self.indptr.shape[0] - 1)
+
+    def matches(self, G) -> bool:
+        """True if exactly the units this plan was built for conduct under G."""
+        return bool(np.array_equal(np.asarray(G) > 0, self.conducting))
+
+    def fill(self, G, T_cold: float = 0.0, T_hot: float = 1.0) -> Network:
+        """The :class:`Network` for conductances G [W/K] of this plan's conducting units (M23)-(M24)."""
+        G = np.asarray(G, np.float64)
+        n = self.n
+        Ge = G[self._edge_units]
+        Gw = G[self._wall_units]
+        hot = self._hot
+        g_hot = np.bincount(self._w[hot], Gw[hot], n).astype(np.float64)
+        g_cold = np.bincount(self._w[~hot], Gw[~hot], n).astype(np.float64)
+        data = np.empty(self.indices.shape[0])
+        data[self._pos_ab] = -Ge
+        data[self._pos_ba] = -Ge
+        data[self._pos_diag] = np.bincount(self._a, Ge, n) + np.bincount(self._b, Ge, n) + g_hot + g_cold
+        A = sp.csr_matrix((data, self.indices, self.indptr), shape=(n, n))
+        A.has_sorted_indices = True
+        b = g_hot * T_hot + g_cold * T_cold
+        return Network(A, b, self.active, self.index, self.floating, self.n_floating_clusters, float(T_cold),
+                       float(T_hot), g_cold, g_hot, self)
+
+
+def assembly_plan(units, G) -> AssemblyPlan:
+    """Components, active grains and the CSR structure of A for the units that conduct under G (G > 0).
+
+    Examples
+    --------
+    >>> import netheat as nh
+    >>> from netheat.contact_units import find_units
+    >>> u = find_units(nh.gallery.chain(3, 1e-3, gap=1e-6))
+    >>> plan = assembly_plan(u, np.ones(u.n_units))
+    >>> plan.n, plan.indptr.tolist()
+    (3, [0, 2, 5, 7])
+    """
+    n_all = units.n_grains
+    G = np.asarray(G, np.float64)
+    conducting = G > 0
+    gg = np.flatnonzero((units.wall < 0) & conducting)
+    gw = np.flatnonzero((units.wall >= 0) & conducting)
+    i, j, iw = units.i[gg], units.j[gg], units.i[gw]
+
+    n_comp, label = components(n_all, i, j)
+    touches = np.zeros(n_comp, bool)
+    touches[label[iw]] = True
+    floating = ~touches[label]
+    active = ~floating
+    index = np.full(n_all, -1, np.int64)
+    n = int(np.count_nonzero(active))
+    index[active] = np.arange(n)
+
+    # Edges between active grains only (a floating grain's edges stay inside its own component).
+    edge = gg[active[i]]
+    a, b = index[units.i[edge]], index[units.j[edge]]
+    m = a.size
+    # CSR structure: entry k of (rows, cols) is (a, b) for k < m, (b, a) for m <= k < 2m, the diagonal after.
+    # Converting entry numbers as data gives each entry's position in the sorted CSR arrays.
+    rows = np.concatenate([a, b, np.arange(n)])
+    cols = np.concatenate([b, a, np.arange(n)])
+    order = sp.csr_matrix((np.arange(rows.size, dtype=np.float64), (rows, cols)), shape=(n, n))
+    order.sort_indices()
+    if order.nnz != rows.size:
+        raise ValueError("two units join the same pair of grains")  # find_units makes one unit per pair
+    pos = np.empty(rows.size, np.int64)
+    pos[order.data.astype(np.int64)] = np.arange(rows.size)
+    hot = units.wall[gw] == HOT
+    return AssemblyPlan(conducting, active, index, floating, int(np.count_nonzero(~touches)),
+                        order.indptr.astype(np.int64), order.indices.astype(np.int64), edge, gw, hot, a, b,
+                        index[iw], pos[:m], pos[m:2 * m], pos[2 * m:])
+
+
+def assemble(units, G, T_cold: float = 0.0, T_hot: float = 1.0, plan: AssemblyPlan | None = None) -> Network:
     """Assemble A T = b with Dirichlet walls at T_cold (lo) and T_hot (hi) eliminated.
 
     Units with G = 0 (e.g. separated units of the contact-radius model, or vacuum gaps) carry no heat and
-    do not connect their grains.
+    do not connect their grains. A ``plan`` (:func:`assembly_plan`) built for the same conducting units is
+    reused; otherwise one is built.
 
     Examples
     --------
@@ -119,31 +235,6 @@ def assemble(units, G, T_cold: float = 0.0, T_hot: float = 1.0) -> Network:
            [-1.,  2., -1.],
            [ 0., -1.,  2.]])
     """
-    n = units.n_grains
-    G = np.asarray(G, np.float64)
-    gg = (units.wall < 0) & (G > 0)
-    gw = (units.wall >= 0) & (G > 0)
-    i, j, Ggg = units.i[gg], units.j[gg], G[gg]
-    iw, Gw, role = units.i[gw], G[gw], units.wall[gw]
-
-    n_comp, label = components(n, i, j)
-    touches = np.zeros(n_comp, bool)
-    touches[label[iw]] = True
-    floating = ~touches[label]
-    n_float_clusters = int(np.count_nonzero(~touches))
-    active = ~floating
-    index = np.full(n, -1, np.int64)
-    index[active] = np.arange(np.count_nonzero(active))
-
-    # Edges between active grains only (a floating grain's edges stay inside its own component).
-    keep = active[i]
-    na = int(np.count_nonzero(active))
-    L = laplacian(na, index[i[keep]], index[j[keep]], Ggg[keep])
-    hot = role == HOT
-    g_hot = np.bincount(index[iw[hot]], Gw[hot], na).astype(np.float64)
-    g_cold = np.bincount(index[iw[~hot]], Gw[~hot], na).astype(np.float64)
-    b = g_hot * T_hot + g_cold * T_cold
-    A = (L + sp.diags(g_hot + g_cold)).tocsr()
-    A.sum_duplicates()
-    A.sort_indices()
-    return Network(A, b, active, index, floating, n_float_clusters, float(T_cold), float(T_hot), g_cold, g_hot)
+    if plan is None or not plan.matches(G):
+        plan = assembly_plan(units, G)
+    return plan.fill(G, T_cold, T_hot)

@@ -21,6 +21,9 @@ AXES = {"x": 0, "y": 1, "z": 2}
 #: Softened LAMMPS packings (E ~ 63 MPa) pressed to 1 MPa reach d / r of a few per cent; beyond ~10 % the
 #: Hertz contact model behind (M4) no longer holds.
 DEFAULT_MAX_OVERLAP = 0.1
+#: The cutoff factor eta of (M5), h <= eta r_ij (netheat.contact_units.ETA): the reach of the neighbour pass
+#: that validation makes and unit finding reuses.
+UNIT_ETA = 0.5
 
 
 def _positive_integers(values, name: str, n: int, src) -> np.ndarray:
@@ -362,7 +365,9 @@ class Packing:
                     field="position", ids=ids[i], value=float(d[k]), path=src)
 
     def _check_overlaps(self):
-        i, j, dist = self.pairs_within(2.0 * float(self.radii.max()))
+        # One neighbour pass at the contact units' reach: find_units filters this same list (pairs_within keeps
+        # it), so validation and unit finding share a single cKDTree pair query.
+        i, j, dist = self.pairs_within(self.neighbour_cutoff())
         r = self.radii
         d = r[i] + r[j] - dist
         rel = d / np.minimum(r[i], r[j])
@@ -400,8 +405,26 @@ class Packing:
                 v[..., a] -= L * np.round(v[..., a] / L)
         return v
 
+    def neighbour_cutoff(self, eta: float = UNIT_ETA) -> float:
+        """Centre distance within which every grain pair of a unit with cutoff h <= eta r_ij (M5) lies [m].
+
+        D = r_i + r_j + h <= (2 + eta) max(r), since r_ij (a harmonic mean) never exceeds max(r); a relative
+        margin of 1e-9 keeps pairs exactly at the cutoff, whatever the rounding of the tree's distances.
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> pk = Packing(np.array([[0, 0, 1e-3], [0, 0, 3e-3]]), np.array([1e-3, 1e-3]))
+        >>> round(pk.neighbour_cutoff(), 9)
+        0.0025
+        """
+        return (2.0 + float(eta)) * float(self.radii.max()) * (1.0 + 1e-9)
+
     def pairs_within(self, cutoff: float):
         """All grain pairs (i < j, indices) with centre distance <= cutoff, periodic-aware.
+
+        The widest list queried so far is kept: a later call with a cutoff no larger filters it instead of
+        querying the tree again (validation queries at :meth:`neighbour_cutoff`, which unit finding reuses).
 
         Returns
         -------
@@ -416,14 +439,27 @@ class Packing:
         >>> float(dist[0])
         0.002
         """
-        pairs = self._tree.query_pairs(float(cutoff), output_type="ndarray")
+        cutoff = float(cutoff)
+        kept = self.__dict__.get("_pairs")
+        if kept is not None and cutoff <= kept[0]:
+            _, i, j, dist = kept
+            if cutoff == kept[0]:
+                return i, j, dist
+            m = dist <= cutoff
+            return i[m], j[m], dist[m]
+        pairs = self._tree.query_pairs(cutoff, output_type="ndarray")
         if pairs.size == 0:
-            e = np.zeros(0, np.int64)
-            return e, e.copy(), np.zeros(0)
-        i = pairs[:, 0].astype(np.int64)
-        j = pairs[:, 1].astype(np.int64)
-        sep = self.minimum_image(self.positions[j] - self.positions[i])
-        return i, j, np.sqrt(np.einsum("ij,ij->i", sep, sep))
+            i, j, dist = np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros(0)
+        else:
+            i = pairs[:, 0].astype(np.int64)
+            j = pairs[:, 1].astype(np.int64)
+            del pairs
+            sep = self.minimum_image(self.positions[j] - self.positions[i])
+            dist = np.sqrt(np.einsum("ij,ij->i", sep, sep))
+        for arr in (i, j, dist):
+            arr.setflags(write=False)
+        self.__dict__["_pairs"] = (cutoff, i, j, dist)
+        return i, j, dist
 
     # ------------------------------------------------------------------ derived
     @property

@@ -27,6 +27,9 @@ from .solvers import SolveStats, solve_linear
 from .contact_units import Units, find_units
 from .result import Result
 
+#: Default relative residual of the periodic systems (one per axis).
+PERIODIC_TOL = 1e-10
+
 
 def _unit_heat(units: Units, G, phi, c: int):
     """Heat Q_ij [W] from i to j through each conducting unit for a unit gradient (1 K/m) along axis ``c`` and
@@ -158,12 +161,13 @@ class PeriodicResult(Result):
 
 
 def periodic_conductivity(packing: Packing, model: ContactModel, axis="z", solver: str = "auto",
-                          tol: float = 1e-10, balance_tol: float | None = None) -> PeriodicResult:
+                          tol: float | None = None, balance_tol: float | None = None) -> PeriodicResult:
     """The 3x3 keff tensor of a fully periodic packing [W/m/K].
 
     ``result.energy_imbalance`` is the heat balance of the solution (see :func:`heat_balance`), ``stats`` the
-    solver's residuals. As for the walled solve, an imbalance above ``balance_tol`` (default
-    max(1e-6, 1e4 tol)) is a :class:`SolverError`.
+    solver's residuals (``tol``, default :data:`PERIODIC_TOL`, is the relative residual of each periodic
+    system). As for the walled solve, an imbalance above ``balance_tol`` (default max(1e-6, 1e4 tol)) is a
+    :class:`SolverError`.
 
     Raises
     ------
@@ -183,6 +187,7 @@ def periodic_conductivity(packing: Packing, model: ContactModel, axis="z", solve
     (0.4214, 0.0)
     """
     t0 = time.perf_counter()
+    tol = PERIODIC_TOL if tol is None else tol
     if not all(packing.box.periodic):
         raise InputError(f"walls='none' needs a packing periodic on all three axes, got periodic flags "
                          f"{packing.box.periodic}", field="walls", value="none", path=packing.source)

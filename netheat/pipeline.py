@@ -7,6 +7,8 @@ hands the scene to the walled solve, the periodic cell (``walls='none'``) or ``m
 
 from __future__ import annotations
 
+import time
+
 from .audit import auto_model
 from .conductance import CONTACT_MODELS, ContactModel
 from .errors import InputError
@@ -14,6 +16,7 @@ from .hertz import hertz_radius_scale
 from .keff import solve_scene
 from .materials import Gas, Solid
 from .packing import Packing
+from .sweeps import SweepResult, sweep_scene
 
 def model_choices() -> tuple:
     """The ``model`` names :func:`effective_conductivity` takes: the registered contact models, and 'auto'.
@@ -28,7 +31,7 @@ def model_choices() -> tuple:
 
 def effective_conductivity(packing: Packing, solid: Solid | None = None, gas: Gas | None = None, axis="z",
                            walls: str = "box", model="bob", delta_T: float | None = None, solver: str = "auto",
-                           tol: float = 1e-10, balance_tol: float | None = None, bin_width: float | None = None,
+                           tol: float | None = None, balance_tol: float | None = None, bin_width: float | None = None,
                            real_contact_radius: bool = True, auto_tolerance: float = 0.01, **model_options):
     """Effective conductivity of a packing between isothermal hot (upper) and cold walls: one SPD solve.
 
@@ -57,10 +60,12 @@ def effective_conductivity(packing: Packing, solid: Solid | None = None, gas: Ga
         cells, which impose a unit gradient.
     solver : str
         A key of :data:`netheat.solvers.SOLVERS`: 'rs', 'sa', 'jacobi-cg', 'direct', 'auto'.
-    tol : float
-        Relative residual target.
+    tol : float, optional
+        Relative residual target: of A theta = g_hot for walled scenes (default
+        :data:`netheat.keff.DEFAULT_TOL`, 1e-8: keff to ~1e-14, temperatures to ~1e-8 delta_T), of each periodic
+        system for ``walls='none'`` (:data:`netheat.periodic.PERIODIC_TOL`).
     balance_tol : float, optional
-        Largest accepted energy imbalance; default max(1e-6, 1e4 tol).
+        Largest accepted energy imbalance; default max(1e-6, 100 tol) walled, max(1e-6, 1e4 tol) periodic.
     bin_width : float, optional
         Temperature bin width for [2-17] (default: the mean grain diameter). Not for periodic cells.
     real_contact_radius : bool
@@ -88,6 +93,14 @@ def effective_conductivity(packing: Packing, solid: Solid | None = None, gas: Ga
     >>> round(res.keff_inflow, 4)
     0.4212
     """
+    cm = _contact_model(packing, solid, gas, model, real_contact_radius, model_options)
+    scene = _scene(axis, walls, solver, tol, balance_tol, bin_width, delta_T)
+    if model == "auto":
+        return auto_model(packing, cm, auto_tolerance, **scene)
+    return solve_scene(packing, cm, **scene)
+
+
+def _contact_model(packing, solid, gas, model, real_contact_radius, model_options) -> ContactModel:
     if isinstance(model, ContactModel):
         given = [n for n, v in (("solid", solid), ("gas", gas)) if v is not None] + sorted(model_options)
         if not real_contact_radius:
@@ -95,26 +108,77 @@ def effective_conductivity(packing: Packing, solid: Solid | None = None, gas: Ga
         if given:
             raise InputError(f"a ContactModel carries its own solid, gas and options; do not also pass "
                              f"{', '.join(given)} (use model.replace(...))", field="model", value=given)
-        cm = model
-    else:
-        if model not in model_choices():
-            raise InputError(f"model must be one of {', '.join(model_choices())} or a ContactModel, got {model!r}",
-                             field="model", value=str(model))
-        if not isinstance(solid, Solid):
-            raise InputError(f"solid must be a netheat.Solid (e.g. nh.materials.GLASS), got {solid!r}",
-                             field="solid", value=repr(solid))
-        gas = Gas.helium() if gas is None else gas
-        scale = hertz_radius_scale(packing, solid) if real_contact_radius else 1.0
-        cm = ContactModel(solid, gas, model="bob" if model == "auto" else model, contact_radius_scale=scale,
-                          **model_options)
-    scene = dict(axis=axis, walls=walls, solver=solver, tol=tol, balance_tol=balance_tol, bin_width=bin_width,
-                 delta_T=1.0 if delta_T is None else delta_T)
+        return model
+    if model not in model_choices():
+        raise InputError(f"model must be one of {', '.join(model_choices())} or a ContactModel, got {model!r}",
+                         field="model", value=str(model))
+    if not isinstance(solid, Solid):
+        raise InputError(f"solid must be a netheat.Solid (e.g. nh.materials.GLASS), got {solid!r}",
+                         field="solid", value=repr(solid))
+    gas = Gas.helium() if gas is None else gas
+    scale = hertz_radius_scale(packing, solid) if real_contact_radius else 1.0
+    return ContactModel(solid, gas, model="bob" if model == "auto" else model, contact_radius_scale=scale,
+                        **model_options)
+
+
+def _scene(axis, walls, solver, tol, balance_tol, bin_width, delta_T) -> dict:
     if walls == "none" and delta_T is not None:
         raise InputError("a periodic cell (walls='none') imposes a unit gradient: delta_T does not apply",
                          field="delta_T", value=delta_T)
+    return dict(axis=axis, walls=walls, solver=solver, tol=tol, balance_tol=balance_tol, bin_width=bin_width,
+                delta_T=1.0 if delta_T is None else delta_T)
+
+
+def sweep(packing: Packing, solid: Solid | None = None, gases=None, axis="z", walls: str = "box", model="bob",
+          delta_T: float | None = None, solver: str = "auto", tol: float | None = None, balance_tol: float | None = None,
+          bin_width: float | None = None, real_contact_radius: bool = True, auto_tolerance: float = 0.01,
+          warm_start: bool = True, **model_options) -> SweepResult:
+    """keff of one packing under several gas conditions: :func:`effective_conductivity` for each gas, with the
+    contact units, the sparsity of the system and the previous solution reused (:mod:`netheat.sweeps`).
+
+    Parameters
+    ----------
+    packing : Packing
+    solid : Solid
+        As for :func:`effective_conductivity` (not with a ContactModel).
+    gases : sequence of Gas
+        One condition each, e.g. ``Gas.grid('helium', pressures=[10, 1e3, 1e5])``. With a ContactModel as
+        ``model``, each gas replaces the model's own.
+    axis, walls, model, delta_T, solver, tol, balance_tol, bin_width, real_contact_radius, auto_tolerance, \
+**model_options
+        As for :func:`effective_conductivity`. ``model='auto'`` chooses per condition (each condition then
+        solves every reduced model; only the neighbour list is reused).
+    warm_start : bool
+        Start each solve from the nearest solved condition's temperatures.
+
+    Returns
+    -------
+    SweepResult
+        ``results`` in the order of ``gases``; ``to_dict()`` is the JSON of ``netheat keff --pressure a,b,...``.
+
+    Examples
+    --------
+    >>> import netheat as nh
+    >>> pk = nh.gallery.simple_cubic((3, 3, 5), radius=1.15e-3, gap=1e-6)
+    >>> sw = sweep(pk, nh.materials.GLASS, nh.Gas.grid("helium", pressures=[10.0, 1e5], temperatures=[300.0]))
+    >>> [round(float(k), 4) for k in sw.keff]
+    [0.0198, 0.4212]
+    """
+    gases = list(gases) if gases is not None else []
+    if not gases or not all(isinstance(g, Gas) for g in gases):
+        raise InputError(f"gases must be a non-empty sequence of netheat.Gas, got {gases!r:.200}", field="gases",
+                         value=repr(gases)[:200])
+    base = _contact_model(packing, solid, gases[0] if not isinstance(model, ContactModel) else None, model,
+                          real_contact_radius, model_options)
+    models = [base.replace(gas=g) for g in gases]
+    scene = _scene(axis, walls, solver, tol, balance_tol, bin_width, delta_T)
     if model == "auto":
-        return auto_model(packing, cm, auto_tolerance, **scene)
-    return solve_scene(packing, cm, **scene)
+        t0 = time.perf_counter()
+        results = [auto_model(packing, m, auto_tolerance, **scene) for m in models]
+        conditions = [{"gas": g.name, "pressure": g.pressure, "temperature": g.temperature} for g in gases]
+        return SweepResult(results, conditions, time.perf_counter() - t0, {}, {"plans_built": None,
+                                                                              "warm_starts": 0})
+    return sweep_scene(packing, models, warm_start=warm_start, **scene)
 
 
-__all__ = ["effective_conductivity", "model_choices"]
+__all__ = ["effective_conductivity", "sweep", "model_choices"]

@@ -18,6 +18,7 @@ Every solve reports its iterations and its true relative residual ||b - A x|| / 
 
 from __future__ import annotations
 
+import contextlib
 import time
 from dataclasses import dataclass, field
 from typing import Callable
@@ -26,12 +27,23 @@ import numpy as np
 import pyamg  # a required dependency: imported here, never inside a timed solve
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
+from threadpoolctl import ThreadpoolController
 
 from ._util import choice
 from .errors import SolverError
 
 #: Iterations of Jacobi-CG that ``solver='auto'`` tries before it switches to Ruge-Stuben AMG-CG.
 AUTO_JACOBI_MAXITER = 300
+
+#: BLAS threads inside a solve (None leaves the BLAS libraries' own setting). The Krylov loops of scipy and
+#: pyamg call BLAS level-1 kernels (dot, norm) on vectors of one value per grain, which gain nothing from
+#: threads and lose badly when the cores are busy: on a 1e5-grain bed with two other jobs on the 2 cores,
+#: Jacobi-CG took 5.4 s with OpenBLAS's 2 threads and 0.45 s with one (benchmarks/everyday_path.md).
+BLAS_THREADS = 1
+
+# Made once, after numpy, scipy and pyamg have loaded their BLAS libraries (threadpoolctl only limits the
+# libraries it found when it was made).
+_THREADPOOLS = ThreadpoolController()
 
 
 @dataclass
@@ -106,6 +118,20 @@ def _jacobi_cg(A, b, tol, maxiter, x0) -> Attempt:
     x, info = spla.cg(A, b, x0=x0, rtol=tol, atol=0.0, maxiter=maxiter or int(20 * np.sqrt(A.shape[0]) + 1000),
                       M=M, callback=cb)
     return Attempt(x, count[0], 10.0)
+
+
+def blas_threads():
+    """Context manager: BLAS limited to :data:`BLAS_THREADS` threads (a no-op when it is None).
+
+    Examples
+    --------
+    >>> with blas_threads():
+    ...     float(np.dot(np.ones(3), np.ones(3)))
+    3.0
+    """
+    if BLAS_THREADS is None:
+        return contextlib.nullcontext()
+    return _THREADPOOLS.limit(limits=int(BLAS_THREADS), user_api="blas")
 
 
 @dataclass(frozen=True)
@@ -187,13 +213,14 @@ def solve_linear(A, b, solver: str = "rs", tol: float = 1e-10, maxiter: int | No
         # A and b with the same power of two, and so is every relative residual.
         s = 2.0 ** -float(np.round(np.log2(amax)))
         return solve_linear(A * s, b * s, solver=solver, tol=tol, maxiter=maxiter, x0=x0)
-    t0 = time.perf_counter()
-    att = SOLVERS[solver].run(A, b, tol, maxiter, x0)
-    seconds = time.perf_counter() - t0
-    x, its = att.x, att.iterations
-    if not np.all(np.isfinite(x)):
-        raise SolverError("the solution is not finite", solver=solver, iterations=its)
-    res = relative_residual(A, x, b)
+    with blas_threads():
+        t0 = time.perf_counter()
+        att = SOLVERS[solver].run(A, b, tol, maxiter, x0)
+        seconds = time.perf_counter() - t0
+        x, its = att.x, att.iterations
+        if not np.all(np.isfinite(x)):
+            raise SolverError("the solution is not finite", solver=solver, iterations=its)
+        res = relative_residual(A, x, b)
     st = SolveStats(solver, its, res, seconds, att.setup_seconds, tol, res <= att.slack * tol, att.history,
                     att.hierarchy)
     if not st.converged:

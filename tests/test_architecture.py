@@ -22,7 +22,7 @@ RANK = {
     "netheat.microstructure": 3, "netheat.plot": 3,
     "netheat.contact_units": 3, "netheat.conductance": 3, "netheat.network": 3, "netheat.solvers": 3,
     "netheat.transient": 4, "netheat.pathways": 4, "netheat.result": 4,
-    "netheat.keff": 5, "netheat.periodic": 5, "netheat.audit": 5,
+    "netheat.keff": 5, "netheat.periodic": 5, "netheat.audit": 5, "netheat.sweeps": 5,
     "netheat.pipeline": 6, "netheat.fe": 6,
     "netheat.lammps": 7,
     "netheat.cli": 8,

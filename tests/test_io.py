@@ -294,3 +294,16 @@ def test_metadata_that_json_cannot_hold_is_refused_before_writing(tmp_path):
     with pytest.raises(nh.InputError, match=r"metadata.solid.k_of_T"):
         nh.write_packing(pk, tmp_path / "a.dump")
     assert not (tmp_path / "a.dump").exists()
+
+
+def test_item_scanner_matches_the_regular_expression_it_replaced():
+    """lammps_dump._item_lines (str.find) finds exactly what ^ITEM: ?(.*?)[ \\t\\r]*$ (MULTILINE) matched."""
+    import random
+    import re
+    from netheat.io.lammps_dump import _item_lines
+    rx = re.compile(r"^ITEM: ?(.*?)[ \t\r]*$", re.MULTILINE)
+    rng = random.Random(7)
+    parts = ["ITEM:", "ITEM: ", "\n", "\r", " ", "\t", "A", "1", "ITEM:X", "\r\n", "BOX BOUNDS", "\nITEM:", "x ITEM:"]
+    for _ in range(20000):
+        t = "".join(rng.choice(parts) for _ in range(rng.randint(0, 14)))
+        assert list(_item_lines(t)) == [(m.start(), m.end(), m.group(1)) for m in rx.finditer(t)], repr(t)

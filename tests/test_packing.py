@@ -97,3 +97,25 @@ def test_cross_section():
     assert pk.cross_section("z") == pytest.approx(np.pi * 16e-6)
     with pytest.raises(nh.InputError, match="cylinder"):
         pk.cross_section("x")
+
+
+def test_one_neighbour_pass_serves_validation_and_units():
+    """The validation's pair list (at the units' reach) is kept; find_units filters it, and a narrower query
+    returns exactly what a fresh tree query returns."""
+    import netheat as nh
+    from netheat.contact_units import ETA, find_units
+    from netheat.packing import UNIT_ETA
+    assert UNIT_ETA == ETA
+    pk = nh.gallery.random_dense(400, 1e-3, phi=0.55, seed=2, periodic=(True, True, False))
+    kept = pk.__dict__["_pairs"]
+    assert kept[0] == pk.neighbour_cutoff()
+    i, j, d = pk.pairs_within(2.1e-3)
+    fresh = pk.replace()  # a new packing: its own tree, no kept list
+    fresh.__dict__.pop("_pairs")
+    pairs = fresh._tree.query_pairs(2.1e-3, output_type="ndarray")
+    assert sorted(zip(i.tolist(), j.tolist())) == sorted(map(tuple, pairs.tolist()))
+    u = find_units(pk)
+    gg = u.wall < 0
+    assert np.all(-u.overlap[gg] <= ETA * u.r_ij[gg]) and pk.__dict__["_pairs"] is kept
+    with pytest.raises(ValueError):
+        kept[1][0] = 5  # the kept arrays are read-only

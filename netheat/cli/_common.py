@@ -63,6 +63,25 @@ def number(check=None, what=""):
     return conv
 
 
+def number_list(check=None, what=""):
+    """An argparse type: one number or a comma-separated list of them (``10,100,1e3``), each checked as by
+    :func:`number`; a tuple of floats."""
+    one = number(check, what)
+
+    def conv(text):
+        items = text.split(",")
+        if any(not t.strip() for t in items):
+            raise argparse.ArgumentTypeError(f"must be a number or a comma-separated list of numbers, got {text!r}")
+        out = []
+        for t in items:
+            try:
+                out.append(one(t.strip()))
+            except argparse.ArgumentTypeError as exc:
+                raise argparse.ArgumentTypeError(f"{exc} (in {text!r})" if len(items) > 1 else str(exc)) from None
+        return tuple(out)
+    return conv
+
+
 def integer(minimum=None, what="an integer"):
     def conv(text):
         try:
@@ -83,8 +102,8 @@ def _fraction(v):
     return 0.0 < v < 1.0
 
 
-PRESSURE = number(lambda v: _finite(v) and v >= 0, "non-negative and finite [Pa]")
-TEMPERATURE = number(lambda v: _finite(v) and v > 0, "positive and finite [K]")
+PRESSURE = number_list(lambda v: _finite(v) and v >= 0, "non-negative and finite [Pa]")
+TEMPERATURE = number_list(lambda v: _finite(v) and v > 0, "positive and finite [K]")
 TOL = number(_fraction, "in (0, 1)")
 DELTA_T = number(lambda v: _finite(v) and v > 0, "positive and finite [K]")
 AUTO_TOLERANCE = number(_fraction, "in (0, 1)")
@@ -105,8 +124,10 @@ def add_physics_arguments(p):
     p.add_argument("--solid", default="glass",
                    help=f"{' | '.join(PRESETS)} | k=..,E=..,nu=..,M=.. (SI: W/m/K, Pa, -, kg/mol)")
     p.add_argument("--gas", default="helium", choices=list(GASES))
-    p.add_argument("--pressure", type=PRESSURE, default=101325.0, help="gas pressure [Pa]; 0 = vacuum")
-    p.add_argument("--temperature", type=TEMPERATURE, default=293.15, help="temperature [K]")
+    p.add_argument("--pressure", type=PRESSURE, default=(101325.0,),
+                   help="gas pressure [Pa]; 0 = vacuum; a comma list (10,100,1e3) sweeps, reusing the geometry")
+    p.add_argument("--temperature", type=TEMPERATURE, default=(293.15,),
+                   help="temperature [K]; a comma list sweeps (every pressure at every temperature)")
     p.add_argument("--axis", default="z", choices=["x", "y", "z"], help="heat axis (hot wall at its upper end)")
     p.add_argument("--walls", default="box", choices=["box", "tangent", "none"],
                    help="box: stored walls or the box faces; tangent: tangent to the outermost grains; "
@@ -121,14 +142,17 @@ def add_physics_arguments(p):
     p.add_argument("--no-smoluchowski", action="store_true", help="k_g' = k_g (paper Fig. 12)")
     p.add_argument("--solver", default="auto", choices=list(SOLVERS),
                    help="; ".join(f"{k}: {v.help}" for k, v in SOLVERS.items()))
-    p.add_argument("--tol", type=TOL, default=1e-10, help="relative residual target, in (0, 1)")
+    p.add_argument("--tol", type=TOL, default=None,
+                   help="relative residual target, in (0, 1) (default 1e-8 for walls, of A theta = g_hot with "
+                        "theta = (T - T_cold)/dT, which gives keff to ~1e-14; 1e-10 for --walls none)")
     p.add_argument("--delta-t", type=DELTA_T, default=None,
                    help="wall temperature difference [K] (default 1; not for --walls none)")
 
 
 def physics(args):
-    """The Solid and Gas that the physics options name."""
-    return Solid.parse(args.solid), Gas.make(args.gas, args.pressure, args.temperature)
+    """The Solid and the Gas of each condition that the physics options name (one unless --pressure or
+    --temperature is a list: every pressure at every temperature, temperature-major)."""
+    return Solid.parse(args.solid), Gas.grid(args.gas, args.pressure, args.temperature)
 
 
 def print_result(out: dict, text: str, as_json: bool) -> None:

@@ -9,7 +9,8 @@ from ..audit import audit
 from ..io import atomic_write_text, check_writable, read_packing
 from ..io.grains import format_csv
 from ..microstructure import structure
-from ..pipeline import effective_conductivity
+from ..errors import InputError
+from ..pipeline import effective_conductivity, sweep
 from ._common import add_max_overlap_argument, add_physics_arguments, integer, physics
 
 
@@ -29,28 +30,42 @@ def add_commands(subparsers):
 
 
 def run_keff(packing, args, t_read=0.0):
-    """Solve ``packing`` with the physics options of ``args``; (result, JSON dict) with the audit if asked."""
-    solid, gas = physics(args)
+    """Solve ``packing`` with the physics options of ``args``; (result, JSON dict) with the audit if asked.
+
+    With several conditions (``--pressure`` or ``--temperature`` lists) the result is a
+    :class:`netheat.SweepResult` and the JSON holds one full result object per condition under ``sweep``."""
+    solid, gases = physics(args)
+    kw = dict(axis=args.axis, walls=args.walls, model=args.model, delta_T=args.delta_t, solver=args.solver,
+              tol=args.tol, smoluchowski=not args.no_smoluchowski, auto_tolerance=args.auto_tolerance)
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
-        res = effective_conductivity(packing, solid, gas, axis=args.axis, walls=args.walls, model=args.model,
-                                     delta_T=args.delta_t, solver=args.solver, tol=args.tol,
-                                     smoluchowski=not args.no_smoluchowski, auto_tolerance=args.auto_tolerance)
+        if len(gases) == 1:
+            res = effective_conductivity(packing, solid, gases[0], **kw)
+            runs = [res]
+        else:
+            res = sweep(packing, solid, gases, **kw)
+            runs = res.results
         res.seconds += t_read
         res.timings["read"] = t_read
         out = res.to_dict()
         res.audit_text = ""
         if args.audit:
-            a = audit(packing, res.conductance.model, full=res, axis=args.axis, walls=args.walls,
-                      solver=args.solver, tol=args.tol, delta_T=1.0 if args.delta_t is None else args.delta_t)
-            out["audit"] = a.to_dict()
-            res.audit_text = "\n" + a.summary()
+            for k, r in enumerate(runs):
+                a = audit(packing, r.conductance.model, full=r, axis=args.axis, walls=args.walls,
+                          solver=args.solver, tol=args.tol, delta_T=1.0 if args.delta_t is None else args.delta_t)
+                (out if len(runs) == 1 else out["sweep"][k])["audit"] = a.to_dict()
+                g = r.conductance.model.gas
+                head = "" if len(runs) == 1 else f"\n{g.name} at {g.pressure:g} Pa, {g.temperature:g} K:"
+                res.audit_text += head + "\n" + a.summary()
     out["warnings"] = [str(w.message) for w in caught]
     return res, out
 
 
 def cmd_keff(args):
     t0 = time.perf_counter()
+    if args.grains and len(args.pressure) * len(args.temperature) > 1:
+        raise InputError("--grains writes the grains of one condition: give one --pressure and one --temperature",
+                         field="--grains", value=args.grains)
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         pk = read_packing(args.packing, frame=args.frame, max_overlap=args.max_overlap)
@@ -62,6 +77,8 @@ def cmd_keff(args):
         check_writable(args.grains, args.overwrite)
         atomic_write_text(args.grains, grain_table(res), overwrite=args.overwrite)
         out["grains_file"] = str(args.grains)
+    if args.json:  # the text is not printed: do not build it
+        return out, ""
     text = f"{args.packing}: {pk!r}\n" + res.summary() + res.audit_text
     text += "".join(f"\nwarning: {w}" for w in out["warnings"])
     return out, text

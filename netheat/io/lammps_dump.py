@@ -34,21 +34,43 @@ class _Item:
     end: int  # text offset where the content ends
 
 
+def _item_lines(text: str):
+    """(offset of the line, offset of its end, header text) of every line that starts with ``ITEM:``.
+
+    str.find over the text (C speed) instead of a multi-line regular expression: the header text is what
+    ``^ITEM: ?(.*?)[ \t\r]*$`` captures, the end offset where that match ends."""
+    if text.startswith("ITEM:"):
+        pos = 0
+    else:
+        pos = text.find("\nITEM:")
+        pos = -1 if pos < 0 else pos + 1
+    while pos >= 0:
+        eol = text.find("\n", pos)
+        eol = len(text) if eol < 0 else eol
+        body = text[pos + 5:eol]
+        if body.startswith(" "):
+            body = body[1:]
+        head = body.rstrip(" \t\r")
+        yield pos, eol, head
+        nxt = text.find("\nITEM:", eol)
+        pos = -1 if nxt < 0 else nxt + 1
+
+
 def _items(text: str) -> list:
     """Every ``ITEM:`` section of a dump, in order."""
-    found = list(_ITEM.finditer(text))
+    found = list(_item_lines(text))
     items, nl, last = [], 0, 0
-    for k, m in enumerate(found):
-        nl += text.count("\n", last, m.start())
-        last = m.start()
-        words = m.group(1).split()
-        name = next((n for n in ("NUMBER OF ATOMS", "BOX BOUNDS") if m.group(1).startswith(n)), None)
+    for k, (at, stop, head) in enumerate(found):
+        nl += text.count("\n", last, at)
+        last = at
+        words = head.split()
+        name = next((n for n in ("NUMBER OF ATOMS", "BOX BOUNDS") if head.startswith(n)), None)
         if name is None:
             name, args = (words[0] if words else ""), words[1:]
         else:
-            args = m.group(1)[len(name):].split()
-        start = m.end() + 1
-        end = found[k + 1].start() if k + 1 < len(found) else len(text)
+            args = head[len(name):].split()
+        start = stop + 1
+        end = found[k + 1][0] if k + 1 < len(found) else len(text)
         items.append(_Item(name, args, nl + 1, min(start, end), end))
     return items
 
