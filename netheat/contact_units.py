@@ -183,17 +183,17 @@ def find_units(packing: Packing, axis="z", walls: str = "box", eta: float = ETA)
     pos, rad = packing.positions, packing.radii
     # Every candidate lies within packing.neighbour_cutoff(eta); at eta <= ETA this filters the pair list that
     # the packing's validation already made (one tree query in all).
-    i, j, D = packing.pairs_within(packing.neighbour_cutoff(max(float(eta), ETA)))
+    i, j, D, sep = packing.pairs_within(packing.neighbour_cutoff(max(float(eta), ETA)), vectors=True)
     ri, rj = rad[i], rad[j]
     r_ij = 2.0 * ri * rj / (ri + rj)
     d = ri + rj - D
     keep = -d <= eta * r_ij
-    i, j, D, ri, rj, r_ij, d = (x[keep] for x in (i, j, D, ri, rj, r_ij, d))
+    if not keep.all():  # (a monodisperse bed keeps every pair of the neighbour pass: no copies then)
+        i, j, D, ri, rj, r_ij, d, sep = (x[keep] for x in (i, j, D, ri, rj, r_ij, d, sep))
     if np.any(D <= 0):
         k = np.flatnonzero(D <= 0)[0]
         raise InputError(f"grains {packing.ids[i[k]]} and {packing.ids[j[k]]} have the same centre",
                          field="position", ids=(packing.ids[i[k]], packing.ids[j[k]]), path=packing.source)
-    sep = packing.minimum_image(pos[j] - pos[i])
     nrm = sep / D[:, None]
     # Radical-plane point (M28 note): distance from centre i along the bond.
     xi = (D ** 2 + ri ** 2 - rj ** 2) / (2.0 * D)

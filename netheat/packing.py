@@ -420,16 +420,24 @@ class Packing:
         """
         return (2.0 + float(eta)) * float(self.radii.max()) * (1.0 + 1e-9)
 
-    def pairs_within(self, cutoff: float):
+    def pairs_within(self, cutoff: float, vectors: bool = False):
         """All grain pairs (i < j, indices) with centre distance <= cutoff, periodic-aware.
 
         The widest list queried so far is kept: a later call with a cutoff no larger filters it instead of
         querying the tree again (validation queries at :meth:`neighbour_cutoff`, which unit finding reuses).
 
+        Parameters
+        ----------
+        cutoff : float
+            Largest centre distance [m].
+        vectors : bool
+            Also return the minimum-image separation vectors from i to j.
+
         Returns
         -------
         i, j : (M,) int64 arrays
         distance : (M,) float64 array [m]
+        separation : (M, 3) float64 array [m], only with ``vectors=True``
 
         Examples
         --------
@@ -441,25 +449,26 @@ class Packing:
         """
         cutoff = float(cutoff)
         kept = self.__dict__.get("_pairs")
-        if kept is not None and cutoff <= kept[0]:
-            _, i, j, dist = kept
-            if cutoff == kept[0]:
-                return i, j, dist
+        if kept is None or cutoff > kept[0]:
+            pairs = self._tree.query_pairs(cutoff, output_type="ndarray")
+            if pairs.size == 0:
+                i, j, dist, sep = np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros(0), np.zeros((0, 3))
+            else:
+                i = pairs[:, 0].astype(np.int64)
+                j = pairs[:, 1].astype(np.int64)
+                del pairs
+                sep = self.minimum_image(self.positions[j] - self.positions[i])
+                dist = np.sqrt(np.einsum("ij,ij->i", sep, sep))
+            for arr in (i, j, dist, sep):
+                arr.setflags(write=False)
+            kept = (cutoff, i, j, dist, sep)
+            self.__dict__["_pairs"] = kept
+        _, i, j, dist, sep = kept
+        if cutoff < kept[0]:
             m = dist <= cutoff
-            return i[m], j[m], dist[m]
-        pairs = self._tree.query_pairs(cutoff, output_type="ndarray")
-        if pairs.size == 0:
-            i, j, dist = np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros(0)
-        else:
-            i = pairs[:, 0].astype(np.int64)
-            j = pairs[:, 1].astype(np.int64)
-            del pairs
-            sep = self.minimum_image(self.positions[j] - self.positions[i])
-            dist = np.sqrt(np.einsum("ij,ij->i", sep, sep))
-        for arr in (i, j, dist):
-            arr.setflags(write=False)
-        self.__dict__["_pairs"] = (cutoff, i, j, dist)
-        return i, j, dist
+            if not m.all():
+                i, j, dist, sep = i[m], j[m], dist[m], sep[m]
+        return (i, j, dist, sep) if vectors else (i, j, dist)
 
     # ------------------------------------------------------------------ derived
     @property
