@@ -4,13 +4,18 @@ For packings of about 5e3, 5e4 and 5e5 grains (a random dense bed of 5000 glass 
 tiled in x and y), every method solves the same assembled network (glass in helium at 1e3 Pa) and is compared
 with a reference solve at machine precision (direct LU where it fits, else RS-CG at 1e-14):
 
+- netheat's default solver ``'auto'`` (Jacobi-CG, then Ruge-Stuben AMG-CG from its last iterate if Jacobi-CG
+  needs more than 300 iterations) at tolerances 1e-4, 1e-8, 1e-12,
 - pyamg Ruge-Stuben + CG at tolerances 1e-2 ... 1e-12,
 - pyamg smoothed aggregation + CG, Jacobi-preconditioned CG (same tolerances, a subset),
 - direct sparse LU (where it fits),
 - netheat's transient references: explicit Euler at 0.9 x its largest stable step and implicit Euler, both
   stopped at energy-balance tolerances 1e-2 ... 1e-8 (the paper stopped at 1e-6),
 - LAMMPS ``fix heat/flow`` with the contact-radius model on the same packing (two smaller sizes), when
-  ``--lammps`` is given and netheat.lammps is available.
+  ``--lammps`` is given and netheat.lammps is available; the headline ratio is LAMMPS's time to a 1e-6
+  balance over the default (``'auto'``) solve of the same contact-radius network at tol 1e-10 (median of
+  ``REPEAT`` solves, ``solve_seconds`` as netheat reports it: AMG set-up, if any ran, excluded; RS-CG,
+  Jacobi-CG and LU are listed beside it).
 
 Times are the solve alone (setup included for AMG and LU); the network assembly is common to all and listed
 separately. Writes ``speed_accuracy.csv`` and ``speed_accuracy.png`` (log-log Pareto chart) next to this file.
@@ -25,6 +30,7 @@ from __future__ import annotations
 import argparse
 import csv
 import io
+import os
 import sys
 import time
 import warnings
@@ -42,6 +48,7 @@ from netheat.transient import heat_capacity, transient  # noqa: E402
 
 TOLS = [1e-2, 1e-4, 1e-6, 1e-8, 1e-10, 1e-12]
 BAL = [1e-2, 1e-4, 1e-6, 1e-8]
+REPEAT = 5
 R = 1.15e-3
 SOLID = nh.materials.GLASS
 GAS = nh.Gas.helium(1e3, 293.15)
@@ -98,6 +105,8 @@ def run_size(pk, rows, lammps=False, log=print):
         x, s = solve_linear(net.A, net.b, "rs", tol=tol, maxiter=1000)
         add("rs-cg", f"{tol:g}", s.seconds, x, s.iterations)
     for tol in (1e-4, 1e-8, 1e-12):
+        x, s = solve_linear(net.A, net.b, "auto", tol=tol)
+        add("auto", f"{tol:g}", s.seconds, x, s.iterations)
         x, s = solve_linear(net.A, net.b, "sa", tol=tol, maxiter=1000)
         add("sa-cg", f"{tol:g}", s.seconds, x, s.iterations)
         x, s = solve_linear(net.A, net.b, "jacobi-cg", tol=tol)
@@ -133,8 +142,15 @@ def lammps_rows(pk, rows, log=print):
     x_ref = ref.temperature[act]
     L, A, dT = ref.length, ref.area, ref.delta_T
     k_ref = keff_of(net, x_ref, L, A, dT)
-    x_rs, st_rs = solve_linear(net.A, net.b, "rs", tol=1e-10)
-    x_j, st_j = solve_linear(net.A, net.b, "jacobi-cg", tol=1e-10)
+
+    def median_solve(solver):
+        runs = [solve_linear(net.A, net.b, solver, tol=1e-10) for _ in range(REPEAT)]
+        secs = sorted(st.seconds - (st.setup_seconds if solver == "auto" else 0.0) for _, st in runs)
+        return runs[-1][0], runs[-1][1], secs[len(secs) // 2]
+
+    x_a, st_a, t_auto = median_solve("auto")  # netheat's default: solve_seconds (set-up excluded)
+    x_rs, st_rs, t_rs = median_solve("rs")  # set-up included
+    x_j, st_j, t_j = median_solve("jacobi-cg")
     t = time.perf_counter()
     x_d, _ = solve_linear(net.A, net.b, "direct")
     t_direct = time.perf_counter() - t
@@ -148,23 +164,27 @@ def lammps_rows(pk, rows, log=print):
                      "T_max_error": float(np.max(np.abs(x - x_ref)) / dT), "reference": "direct LU, contact-radius",
                      "assembly_seconds": out["setup_seconds"]})
         log(f"  lammps-heat    {bal:8g} {sec:8.3f} s  steps {steps:6d}  keff err {rows[-1]['keff_rel_error']:.2e}")
-    for name, x, sec, its in (("rs-cg (contact-radius)", x_rs, st_rs.seconds, st_rs.iterations),
-                              ("jacobi-cg (contact-radius)", x_j, st_j.seconds, st_j.iterations),
+    for name, x, sec, its in (("auto (contact-radius)", x_a, t_auto, st_a.iterations),
+                              ("rs-cg (contact-radius)", x_rs, t_rs, st_rs.iterations),
+                              ("jacobi-cg (contact-radius)", x_j, t_j, st_j.iterations),
                               ("direct (contact-radius)", x_d, t_direct, 1)):
         k = keff_of(net, x, L, A, dT)
         rows.append({"n_grains": pk.n_grains, "method": name, "parameter": "LU" if "direct" in name else "1e-10",
                      "seconds": sec, "iterations": its, "keff": k, "keff_rel_error": abs(k - k_ref) / k_ref,
                      "T_max_error": float(np.max(np.abs(x - x_ref)) / dT), "reference": "direct LU, contact-radius",
                      "assembly_seconds": 0.0})
-    ratio = out["seconds"] / st_rs.seconds
+    ratio = out["seconds"] / t_auto
     log(f"  HEADLINE N={pk.n_grains}: LAMMPS to a 1e-6 balance {out['seconds']:.2f} s ({out['steps']} steps of "
-        f"{out['dt']:.3g} s, the largest stable step) / netheat RS-CG steady solve {st_rs.seconds:.4f} s = "
-        f"{ratio:.0f}x (Jacobi-CG: {out['seconds'] / st_j.seconds:.0f}x, direct: {out['seconds'] / t_direct:.0f}x)")
+        f"{out['dt']:.3g} s, the largest stable step) / netheat default steady solve ({st_a.solver}, "
+        f"{st_a.iterations} its) {t_auto:.4f} s = {ratio:.0f}x (RS-CG: {out['seconds'] / t_rs:.0f}x, Jacobi-CG: "
+        f"{out['seconds'] / t_j:.0f}x, direct: {out['seconds'] / t_direct:.0f}x)")
     return {"n_grains": pk.n_grains, "lammps_seconds": out["seconds"], "lammps_steps": out["steps"],
-            "lammps_dt": out["dt"], "lammps_seconds_per_step": out["seconds_per_step"],
-            "netheat_rs_seconds": st_rs.seconds, "netheat_jacobi_seconds": st_j.seconds,
-            "netheat_direct_seconds": t_direct, "ratio_rs": ratio, "ratio_jacobi": out["seconds"] / st_j.seconds,
-            "ratio_direct": out["seconds"] / t_direct,
+            "lammps_dt": out["dt"], "lammps_seconds_per_step": out["seconds_per_step"], "load_1min": os.getloadavg()[0],
+            "netheat_default_solver": st_a.solver, "netheat_default_iterations": st_a.iterations,
+            "netheat_default_seconds": t_auto, "ratio": ratio, "repeat": REPEAT,
+            "netheat_rs_seconds": t_rs, "netheat_jacobi_seconds": t_j,
+            "netheat_direct_seconds": t_direct, "ratio_rs": out["seconds"] / t_rs,
+            "ratio_jacobi": out["seconds"] / t_j, "ratio_direct": out["seconds"] / t_direct,
             "mechanical_dt_note": "LAMMPS ran at the largest stable thermal step; a coupled DEM run at the "
                                   "mechanical step (0.2 Rayleigh time, 7.8e-6 s at 63 MPa) would need "
                                   f"{out['steps'] * out['dt'] / 7.8e-6:.3g} steps for the same simulated time"}
@@ -177,10 +197,10 @@ def chart(rows, path):
     sizes = sorted({r["n_grains"] for r in rows})
     fig = Figure(figsize=(5.0 * len(sizes), 4.2), constrained_layout=True)
     axes = fig.subplots(1, len(sizes), squeeze=False)[0]
-    marks = {"rs-cg": "o-", "sa-cg": "s-", "jacobi-cg": "^-", "direct": "*", "explicit": "v--", "implicit": "D--",
-             "lammps-heat": "x:", "rs-cg (contact-radius)": "P", "jacobi-cg (contact-radius)": "p",
-             "direct (contact-radius)": "X"}
-    colors = dict(zip(marks, ["C0", "C1", "C2", "C3", "C4", "C5", "C6", "C7", "C8", "C9"]))
+    marks = {"auto": "h-", "rs-cg": "o-", "sa-cg": "s-", "jacobi-cg": "^-", "direct": "*", "explicit": "v--",
+             "implicit": "D--", "lammps-heat": "x:", "auto (contact-radius)": "H", "rs-cg (contact-radius)": "P",
+             "jacobi-cg (contact-radius)": "p", "direct (contact-radius)": "X"}
+    colors = dict(zip(marks, ["k", "C0", "C1", "C2", "C3", "C4", "C5", "C6", "0.3", "C7", "C8", "C9"]))
     for ax, n in zip(axes, sizes):
         for m, style in marks.items():
             sel = [r for r in rows if r["n_grains"] == n and r["method"] == m]
@@ -218,8 +238,9 @@ def main(argv=None):
         import json
         atomic_write_text(a.out + "_headline.json", json.dumps(heads, indent=1) + "\n", overwrite=a.overwrite)
         for h in heads:
-            print(f"headline: N = {h['n_grains']}: LAMMPS / netheat = {h['ratio_rs']:.0f}x (RS-CG), "
-                  f"{h['ratio_jacobi']:.0f}x (Jacobi-CG), {h['ratio_direct']:.0f}x (direct)")
+            print(f"headline: N = {h['n_grains']}: LAMMPS / netheat default ({h['netheat_default_solver']}) = "
+                  f"{h['ratio']:.0f}x; {h['ratio_rs']:.0f}x (RS-CG), {h['ratio_jacobi']:.0f}x (Jacobi-CG), "
+                  f"{h['ratio_direct']:.0f}x (direct)")
     buf = io.StringIO()
     w = csv.DictWriter(buf, fieldnames=list(rows[0]))
     w.writeheader()
