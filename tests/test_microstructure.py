@@ -16,10 +16,12 @@ from scipy.spatial import cKDTree
 from scipy.special import sph_harm_y
 
 import netheat as nh
-from netheat.errors import InputError
+import netheat.microstructure.voronoi as voronoi_module
+from netheat.errors import InputError, NetheatError
 from netheat.io.grains import format_csv, read_grains_csv, write_structure_json
 from netheat.io.results import write_structure_results
-from netheat.microstructure import M_VALUES, VoronoiVolumeWarning, container_bounds, nearest_neighbors, structure
+from netheat.microstructure import (M_VALUES, VoronoiVolumeWarning, container_bounds, nearest_neighbors, structure,
+                                    voronoi_cells, voronoi_start)
 
 R = 1e-3
 PHI_FCC = math.pi / (3 * math.sqrt(2))
@@ -228,6 +230,79 @@ def test_leaking_cells_warn_or_raise():
     with pytest.raises(InputError) as e:
         structure(pk, mirror_depth=1e-9, on_volume_mismatch="raise")
     assert e.value.field == "voronoi_volume"
+
+
+# ---------------------------------------------------------------------------------------------- Voronoi slabs
+def _walled(pk):
+    return pk.replace(walls=(nh.PlaneWall(2, pk.box.lo[2], "lo"), nh.PlaneWall(2, pk.box.hi[2], "hi")))
+
+
+@pytest.mark.parametrize("make", [
+    lambda: _walled(nh.gallery.fcc((4, 4, 12), R, periodic=(True, True, False))),  # degenerate vertices
+    lambda: _walled(nh.gallery.fcc((4, 4, 12), R, gap=0.05 * R, periodic=(True, True, False), jitter=0.015,
+                                   seed=1)),
+    lambda: nh.Packing(*(lambda p: (p.positions, p.radii))(nh.gallery.random_dense(3000, phi=0.5, seed=2)),
+                       box=(lambda p: nh.Box(p.box.lo, p.box.hi + [0, 0, 0.02], p.box.periodic))(
+                           nh.gallery.random_dense(3000, phi=0.5, seed=2))),  # free surface on top
+    lambda: fcc_in_cylinder(radius_in_d=5.0, layers=16),
+], ids=["fcc-walls", "jittered-walls", "free-surface", "cylinder"])
+def test_voronoi_slabs_match_one_piece(make):
+    pk = make()
+    vol, on_b, m = voronoi_cells(pk, workers=1)
+    job = voronoi_start(pk, workers=2)
+    vol2, on_b2, m2 = job.result()
+    assert job.workers == 2 and job.slabs == 2 and len(job.slab_seconds) == 2
+    assert m2 == m
+    np.testing.assert_array_equal(on_b2, on_b)
+    np.testing.assert_allclose(vol2, vol, rtol=1e-12, atol=0)
+
+
+def test_structure_with_workers_matches_one_process():
+    pk = _walled(nh.gallery.fcc((4, 4, 12), R, gap=0.05 * R, periodic=(True, True, False), jitter=0.015, seed=3))
+    one = structure(pk, workers=1, on_volume_mismatch="raise")
+    two = structure(pk, workers=2, on_volume_mismatch="raise")
+    np.testing.assert_array_equal(two.S6, one.S6)  # the bond order does not depend on the workers
+    np.testing.assert_allclose(two.phi_V, one.phi_V, rtol=1e-12, atol=0)
+    np.testing.assert_array_equal(two.surface, one.surface)
+    assert set(two.timings) == set(one.timings) >= {"neighbors", "q6", "S6", "voronoi", "voronoi_wait", "total"}
+    assert one.timings["voronoi_wait"] == pytest.approx(one.timings["voronoi"], rel=0.1, abs=1e-3)
+
+
+def test_slab_workers_take_pieces_one_after_the_other(monkeypatch):
+    pk = _walled(nh.gallery.fcc((4, 4, 26), R, periodic=(True, True, False), jitter=0.01, gap=0.05 * R, seed=4))
+    vol = voronoi_cells(pk, workers=1)[0]
+    monkeypatch.setattr(voronoi_module, "SLAB_MAX_POINTS", 400)
+    job = voronoi_start(pk, workers=2)
+    np.testing.assert_allclose(job.result()[0], vol, rtol=1e-12, atol=0)
+    assert job.workers == 2 and job.slabs in (4, 6) and len(job.slab_seconds) == job.slabs
+
+
+def test_voronoi_workers_default_and_fallbacks():
+    small = _walled(nh.gallery.fcc((4, 4, 12), R, periodic=(True, True, False)))
+    assert voronoi_start(small).workers == 1  # below SLAB_MIN_GRAINS: in this process
+    assert voronoi_start(periodic_fcc(), workers=2).workers == 1  # no padded axis to cut across
+    assert voronoi_start(nh.gallery.fcc((4, 4, 2), R, periodic=(True, True, False)), workers=2).workers == 1  # thin
+    with pytest.raises(InputError) as e:
+        structure(small, workers=0)
+    assert e.value.field == "workers"
+
+
+def test_slab_worker_stderr_is_relayed_without_voro_chatter_and_failures_raise(monkeypatch, tmp_path, capfd):
+    real = voronoi_module._WORKER
+    chatty = tmp_path / "chatty.py"
+    chatty.write_text("import runpy, sys\nsys.stderr.write('Vertex memory scaled up to 512\\nnot voro++ chatter\\n')\n"
+                      f"runpy.run_path({real!r}, run_name='__main__')\n")
+    pk = _walled(nh.gallery.fcc((4, 4, 12), R, periodic=(True, True, False)))
+    vol = voronoi_cells(pk, workers=1)[0]
+    monkeypatch.setattr(voronoi_module, "_WORKER", str(chatty))
+    np.testing.assert_allclose(voronoi_cells(pk, workers=2)[0], vol, rtol=1e-12, atol=0)
+    err = capfd.readouterr().err
+    assert "not voro++ chatter" in err and "scaled up" not in err
+    broken = tmp_path / "broken.py"
+    broken.write_text("import sys\nsys.stderr.write('worker exploded\\n')\nsys.exit(3)\n")
+    monkeypatch.setattr(voronoi_module, "_WORKER", str(broken))
+    with pytest.raises(NetheatError, match="(?s)exit status 3.*worker exploded.*workers=1"):
+        voronoi_cells(pk, workers=2)
 
 
 # ---------------------------------------------------------------------------------------------- surface

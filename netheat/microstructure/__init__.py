@@ -9,8 +9,11 @@ this package supplies what freud lacks, one module per job:
 * ``neighbors``: the 12 nearest neighbours in float64, periodic-aware (S2).
 * ``bond_order``: q6 (freud's Steinhardt in float32 on scaled coordinates, or :func:`q6_numpy` in float64),
   the bond similarities and S6 (S3)-(S4), summed in float64 so that S6 of a perfect lattice is 12 to ~1e-10.
-* ``voronoi``: cells bounded by the container, and the check that their volumes fill it.
-* ``_freud``: the freud loader (:func:`import_freud`) and the scaled float32 frame freud computes in.
+* ``voronoi``: cells bounded by the container, and the check that their volumes fill it; a large packing is
+  tessellated in slabs by worker processes (:func:`voronoi_start`), exactly.
+* ``_freud``: the scaled float32 frame freud computes in.
+* ``_voro``: the freud loader (:func:`import_freud`) and one tessellation, free of netheat imports; run as a
+  script, the slab worker.
 * ``_compute``: the :class:`Structure` result and :func:`structure`, which runs the stages.
 
 Per-grain tables and the JSON summary are written by :mod:`netheat.io.grains` (``st.write_csv(path)``).
@@ -29,10 +32,12 @@ from .bond_order import HARMONICS, L_DEGREE, M_VALUES, bond_order, bond_similari
 from .boundaries import (FREE_SURFACE_GAP, FREE_SURFACE_MODES, MIRROR_DEPTH, SURFACE_RULES, Bounds,
                          container_bounds, mirror_images, surface_grains)
 from .neighbors import N_NEIGHBORS, nearest_neighbors
-from .voronoi import CYLINDER_RTOL, VOLUME_RTOL, VoronoiVolumeWarning, check_volume, voronoi_cells
+from .voronoi import (CYLINDER_RTOL, SLAB_MAX_POINTS, SLAB_MIN_GRAINS, VOLUME_RTOL, VoronoiJob, VoronoiVolumeWarning,
+                      check_volume, voronoi_cells, voronoi_start)
 
 __all__ = ["structure", "Structure", "Bounds", "container_bounds", "mirror_images", "surface_grains",
            "nearest_neighbors", "bond_order", "bond_similarity", "q6_numpy", "q6_freud", "voronoi_cells",
+           "voronoi_start", "VoronoiJob", "SLAB_MIN_GRAINS", "SLAB_MAX_POINTS",
            "check_volume", "import_freud", "VoronoiVolumeWarning", "M_VALUES", "L_DEGREE", "N_NEIGHBORS",
            "HARMONICS", "SURFACE_RULES", "FREE_SURFACE_MODES", "FREE_SURFACE_GAP", "MIRROR_DEPTH",
            "VOLUME_RTOL", "CYLINDER_RTOL"]

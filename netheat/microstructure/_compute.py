@@ -14,7 +14,7 @@ from ..io.grains import write_grains_csv, write_structure_json
 from ..packing import Packing
 from .boundaries import FREE_SURFACE_MODES, SURFACE_RULES, Bounds, container_bounds, surface_grains
 from .bond_order import HARMONICS, L_DEGREE, bond_order
-from .voronoi import ON_VOLUME_MISMATCH, check_volume, voronoi_cells
+from .voronoi import ON_VOLUME_MISMATCH, check_volume, voronoi_start
 
 
 @dataclass(frozen=True, eq=False)
@@ -49,7 +49,10 @@ class Structure:
     n_mirror_images : int
         Mirror images added to close the cells at the boundaries.
     timings : dict [s]
-        Wall-clock seconds of the stages: neighbors, q6, S6, voronoi, total.
+        Wall-clock seconds of the stages: neighbors, q6, S6, voronoi, total, and voronoi_wait: the part of
+        voronoi that did not overlap the other stages (all of it when the cells are computed in this process;
+        with slab workers, the Voronoi runs while this process computes the bond order, and only the start of
+        the workers and the wait for them after the bond order count).
 
     Examples
     --------
@@ -212,7 +215,7 @@ def _mean(x) -> float:
 def structure(packing: Packing, surface: str = "either", surface_distance: float | None = None,
               free_surface: str = "auto", mirror_depth: float | None = None, cylinder_planes: int = 5,
               volume_rtol: float | None = None, on_volume_mismatch: str = "warn",
-              harmonics: str = "freud") -> Structure:
+              harmonics: str = "freud", workers: int | None = None) -> Structure:
     """q6, S6, Voronoi volume, phi_V and the surface flag of every grain (model.md (S1)-(S4), (M27)).
 
     Parameters
@@ -249,8 +252,14 @@ def structure(packing: Packing, surface: str = "either", surface_distance: float
         What a mismatch beyond ``volume_rtol`` does: a :class:`VoronoiVolumeWarning` or an InputError.
     harmonics : {'freud', 'numpy'}
         Who evaluates the spherical harmonics of q6: freud's Steinhardt (float32) or
-        :func:`~netheat.microstructure.q6_numpy` (float64, 3-4 times faster). They agree to ~1e-5 in q6
-        (float32 in freud).
+        :func:`~netheat.microstructure.q6_numpy` (float64, about 4 times faster). They agree to ~1e-5 in
+        q6 (float32 in freud).
+    workers : int, optional
+        Processes that compute the Voronoi cells, in slabs side by side, while this process computes the bond
+        order (see :func:`~netheat.microstructure.voronoi_start`; the volumes equal the one-piece ones to
+        ~1e-12 relative, the rounding of voro++'s double arithmetic, and everything else is unchanged).
+        Default: one per usable CPU, at most one per ``SLAB_MIN_GRAINS`` (1e5) grains, so a smaller packing is
+        tessellated in this process; 1 always does that.
 
     Returns
     -------
@@ -283,10 +292,19 @@ def structure(packing: Packing, surface: str = "either", surface_distance: float
     sd = dmean if surface_distance is None else positive("surface_distance", surface_distance, allow_zero=True)
     t0 = time.perf_counter()
     bounds = container_bounds(packing, free_surface)
-    q6, nb, sim, dist, timings = bond_order(packing, bounds=bounds, harmonics=harmonics)
+    tv = time.perf_counter()
+    job = voronoi_start(packing, bounds, mirror_depth, cylinder_planes, workers)
     t1 = time.perf_counter()
-    vol, on_boundary, n_images = voronoi_cells(packing, bounds, mirror_depth, cylinder_planes)
-    timings["voronoi"] = time.perf_counter() - t1
+    try:
+        q6, nb, sim, dist, timings = bond_order(packing, bounds=bounds, harmonics=harmonics)
+    except BaseException:
+        job.cancel()
+        raise
+    t2 = time.perf_counter()
+    vol, on_boundary, n_images = job.result()
+    t3 = time.perf_counter()
+    timings["voronoi"] = t3 - tv if job.workers > 1 else t1 - tv
+    timings["voronoi_wait"] = (t1 - tv) + (t3 - t2)
     err = check_volume(vol, bounds, volume_rtol, on_volume_mismatch, path=packing.source, stacklevel=2)
 
     bdist = bounds.distance(packing.positions)

@@ -7,35 +7,15 @@ the mean grain diameter) and gives every non-periodic axis a padded period.
 
 from __future__ import annotations
 
-import os
-import sys
 from dataclasses import dataclass
 
 import numpy as np
 
 from ..packing import Packing
+from ._voro import import_freud
 from .boundaries import Bounds
 
-
-def import_freud():
-    """Import freud so that its voro++ cannot be interposed by another copy in the process.
-
-    LAMMPS's library (VORONOI package) exports its own voro++ and is opened with RTLD_GLOBAL by the lammps
-    module; a freud loaded after it would bind its voro++ calls to LAMMPS's copy and crash in Voronoi. Loading
-    freud's extensions with RTLD_DEEPBIND makes them prefer their own symbols, whatever was loaded first.
-    netheat.lammps also imports freud before it creates a LAMMPS instance.
-    """
-    if "freud" in sys.modules:
-        return sys.modules["freud"]
-    old = sys.getdlopenflags()
-    try:
-        sys.setdlopenflags(old | getattr(os, "RTLD_DEEPBIND", 0))
-        import freud
-        import freud.locality  # noqa: F401
-        import freud.order  # noqa: F401
-    finally:
-        sys.setdlopenflags(old)
-    return freud
+__all__ = ["import_freud", "FreudFrame", "freud_frame"]
 
 
 @dataclass(frozen=True)

@@ -41,7 +41,7 @@ def _y6_polynomials():
     return out
 
 
-def q6_numpy(vectors, chunk: int = 1 << 15) -> np.ndarray:
+def q6_numpy(vectors, chunk: int = 1 << 11) -> np.ndarray:
     """q_6m(i) = (1/k) sum_k Y_6m(r_ik) (S2) in float64 from bond vectors, m = -6..6, without freud.
 
     Y_6m with m < 0 follow from Y_6,-m = (-1)^m Y*_6m. About 3-4 times faster than freud's Steinhardt here,
@@ -51,6 +51,9 @@ def q6_numpy(vectors, chunk: int = 1 << 15) -> np.ndarray:
     ----------
     vectors : (N, k, 3) array [any length unit]
         Bond vectors from each grain to its k neighbours.
+    chunk : int
+        Grains per block; blocks of ~2,000 grains keep the temporaries in cache (1.8 times faster than 32,768
+        at 1e5 grains; the result does not depend on it).
 
     Returns
     -------
@@ -102,8 +105,11 @@ def q6_freud(packing: Packing, bounds: Bounds, nb, dist, vec) -> np.ndarray:
     frame = freud_frame(packing, bounds, pad)
     pts = frame.to_freud(packing.positions)
     qi = np.repeat(np.arange(n, dtype=np.uint32), N_NEIGHBORS)
-    nlist = freud.locality.NeighborList.from_arrays(
-        n, n, qi, nb.reshape(-1).astype(np.uint32), (vec.reshape(-1, 3) / frame.scale).astype(np.float32))
+    # Divided in float64 and rounded to float32 element by element, without a float64 copy of the vectors.
+    v32 = np.divide(vec.reshape(-1, 3), frame.scale, out=np.empty((n * N_NEIGHBORS, 3), np.float32),
+                    casting="same_kind")
+    nlist = freud.locality.NeighborList.from_arrays(n, n, qi, nb.reshape(-1).astype(np.uint32), v32)
+    del qi, v32
     st = freud.order.Steinhardt(l=L_DEGREE)
     st.compute((frame.box(), pts), neighbors=nlist)
     fsph = np.asarray(st.particle_harmonics)
@@ -144,13 +150,14 @@ def bond_order(packing: Packing, bounds: Bounds | None = None, harmonics: str = 
         q6 = q6_numpy(vec)
     else:
         q6 = q6_freud(packing, container_bounds(packing) if bounds is None else bounds, nb, dist, vec)
+    del vec  # 0.3 GB at 1e6 grains
     t2 = time.perf_counter()
     sim = bond_similarity(q6, nb)
     t3 = time.perf_counter()
     return q6, nb, sim, dist, {"neighbors": t1 - t0, "q6": t2 - t1, "S6": t3 - t2}
 
 
-def bond_similarity(q6, neighbors, chunk: int = 1 << 15) -> np.ndarray:
+def bond_similarity(q6, neighbors, chunk: int = 1 << 13) -> np.ndarray:
     """CosSim(i, j) = Re[sum_m q_6m(i) q*_6m(j)] / (|q6(i)| |q6(j)|) for each grain and neighbour (S3).
 
     S6_i (S4) is the row sum.
@@ -160,7 +167,8 @@ def bond_similarity(q6, neighbors, chunk: int = 1 << 15) -> np.ndarray:
     q6 : (N, 13) complex array
     neighbors : (N, k) int array
     chunk : int
-        Rows per block (bounds the memory of the gathered neighbour vectors).
+        Rows per block: one neighbour column of a block at a time stays in cache (4 times faster than the
+        whole (chunk, k, 26) gather at 1e5 grains; the result does not depend on it).
 
     Returns
     -------
@@ -175,12 +183,17 @@ def bond_similarity(q6, neighbors, chunk: int = 1 << 15) -> np.ndarray:
     """
     q = np.asarray(q6, dtype=np.complex128)
     norm = np.linalg.norm(q, axis=1)
-    unit = q / np.where(norm > 0, norm, np.inf)[:, None]
-    # Re(a . b*) = a_r . b_r + a_i . b_i: one real dot product of 26-vectors.
-    u = np.ascontiguousarray(np.concatenate([unit.real, unit.imag], axis=1))
+    scale = (1.0 / np.where(norm > 0, norm, np.inf))[:, None]
+    # Re(a . b*) = a_r . b_r + a_i . b_i: one real dot product of the 26-vectors of unit q6, both parts times
+    # 1/|q6| (which is how numpy divides a complex by a real), without a complex copy.
+    m = q.shape[1]
+    u = np.empty((len(q), 2 * m))
+    np.multiply(q.real, scale, out=u[:, :m])
+    np.multiply(q.imag, scale, out=u[:, m:])
     nbr = np.asarray(neighbors)
     out = np.empty(nbr.shape, dtype=np.float64)
     for s in range(0, len(u), chunk):
         e = min(s + chunk, len(u))
-        out[s:e] = np.einsum("id,ikd->ik", u[s:e], u[nbr[s:e]])
+        for k in range(nbr.shape[1]):
+            out[s:e, k] = np.einsum("id,id->i", u[s:e], u[nbr[s:e, k]])
     return out
