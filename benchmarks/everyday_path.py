@@ -46,28 +46,36 @@ def load() -> float:
     return os.getloadavg()[0]
 
 
+LAST_CPU = [0.0]
+
+
 def cli_json(argv) -> tuple[dict, float]:
+    """Run ``netheat ARGV`` in process: (its JSON, wall seconds); its CPU seconds go to LAST_CPU."""
     from netheat.cli import main
     buf = io.StringIO()
-    t = time.perf_counter()
+    t, c = time.perf_counter(), time.process_time()
     with contextlib.redirect_stdout(buf):
         rc = main(argv)
     dt = time.perf_counter() - t
+    LAST_CPU[0] = time.process_time() - c
     if rc != 0:
         raise SystemExit(f"netheat {' '.join(argv)} failed with status {rc}")
     return json.loads(buf.getvalue()), dt
 
 
-def matvec_seconds(A, repeat=50) -> float:
+def matvec_seconds(A, repeat=50) -> tuple[float, float]:
+    """(median wall seconds, mean CPU seconds) of one ``A @ x``."""
     from netheat.solvers import blas_threads
     x = np.random.default_rng(0).random(A.shape[0])
     ts = []
     with blas_threads():
+        c = time.process_time()
         for _ in range(repeat):
             t = time.perf_counter()
             A @ x
             ts.append(time.perf_counter() - t)
-    return float(np.median(ts))
+        cpu = (time.process_time() - c) / repeat
+    return float(np.median(ts)), cpu
 
 
 def packing_files(tmp: Path, kinds) -> dict:
@@ -94,23 +102,29 @@ def part_inprocess(files, repeat: int) -> list:
         for threads in (1, None):
             solvers.BLAS_THREADS = threads
             cli_json(["keff", str(path), "--json"])  # warm caches and imports
-            walls, mvs, stages, its = [], [], [], None
+            walls, cpus, mvs, mvc, stages, its = [], [], [], [], [], None
             l0 = load()
             for _ in range(repeat):
                 d, dt = cli_json(["keff", str(path), "--json"])
                 walls.append(dt)
-                mvs.append(matvec_seconds(A))
+                cpus.append(LAST_CPU[0])
+                w, c = matvec_seconds(A)
+                mvs.append(w)
+                mvc.append(c)
                 stages.append(d["timings"])
                 its = (d["solver"], d["iterations"])
             solvers.BLAS_THREADS = 1
             wall, mv = float(np.median(walls)), float(np.median(mvs))
+            cpu, mv_cpu = float(np.median(cpus)), float(np.median(mvc))
             st = {k: float(np.median([s[k] for s in stages])) for k in stages[0]}
             rows.append(dict(kind=kind, grains=n, blas_threads="1" if threads else "library default",
-                             wall=wall, matvec_ms=mv * 1e3, matvec_equivalents=wall / mv, stages=st,
+                             wall=wall, matvec_ms=mv * 1e3, matvec_equivalents=wall / mv, cpu=cpu,
+                             matvec_cpu_ms=mv_cpu * 1e3, matvec_equivalents_cpu=cpu / mv_cpu, stages=st,
                              stage_matvecs={k: v / mv for k, v in st.items()}, solver=its[0], iterations=its[1],
                              keff=d["keff_inflow"], nnz=int(A.nnz), load=l0))
             print(f"inprocess {kind} {n} blas={threads}: {wall:.3f} s = {wall / mv:.0f} mat-vecs "
-                  f"(mat-vec {mv * 1e3:.2f} ms, load {l0:.1f})", flush=True)
+                  f"(mat-vec {mv * 1e3:.2f} ms); CPU {cpu:.3f} s = {cpu / mv_cpu:.0f} mat-vecs; load {l0:.1f}",
+                  flush=True)
     return rows
 
 
@@ -192,21 +206,26 @@ def markdown(res: dict, argv) -> str:
     L = ["# The everyday path: in-process cost, 1e6 grains, sweeps", "",
          f"Command: `python benchmarks/everyday_path.py {' '.join(argv)}`  ",
          f"Machine: {platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}; "
-         f"{time.strftime('%Y-%m-%d %H:%M')}. Glass in helium, 293.15 K, tol 1e-10, default solver. "
+         f"{time.strftime('%Y-%m-%d %H:%M')}. Glass in helium, 293.15 K, default solver and tol (1e-8 on "
+         "A theta = g_hot). "
          "Load = 1-minute load average at the start of a case (2 cores: above 2, other jobs took CPU).", ""]
     if "inprocess" in res:
         L += ["## `netheat keff FILE --json` in process, in mat-vec equivalents", "",
-              "| bed | grains | nnz(A) | BLAS threads | wall [s] | mat-vec [ms] | **mat-vec equivalents** | read | units | "
-              "conductances | assembly | solve | analysis | solver (its) | load |", "|" + "---|" * 15]
+              "| bed | grains | nnz(A) | BLAS threads | wall [s] | mat-vec [ms] | **mat-vec equivalents** | CPU [s] | "
+              "CPU mat-vec [ms] | CPU equivalents | read | units | "
+              "conductances | assembly | solve | analysis | solver (its) | load |", "|" + "---|" * 18]
         for r in res["inprocess"]:
             s = r["stage_matvecs"]
             L.append(f"| {r['kind']} | {r['grains']} | {r['nnz']} | {r['blas_threads']} | {r['wall']:.3f} | "
-                     f"{r['matvec_ms']:.2f} | **{r['matvec_equivalents']:.0f}** | " +
+                     f"{r['matvec_ms']:.2f} | **{r['matvec_equivalents']:.0f}** | {r['cpu']:.3f} | "
+                     f"{r['matvec_cpu_ms']:.2f} | {r['matvec_equivalents_cpu']:.0f} | " +
                      " | ".join(f"{s.get(k, 0):.0f}" for k in ("read", "units", "conductances", "assembly", "solve",
                                                               "analysis")) +
                      f" | {r['solver']} ({r['iterations']}) | {r['load']:.1f} |")
         L += ["", "Stage columns are in mat-vec equivalents too (median stage time / median mat-vec time); the "
-              "wall time also holds argument parsing, the JSON and the pathway shares.", ""]
+              "wall time also holds argument parsing, the JSON and the pathway shares. The CPU columns divide the "
+              "command's CPU time by the mat-vec's, both in this process: less moved by other jobs than wall "
+              "times.", ""]
     if "scaling" in res:
         L += ["## File to keff (fresh process per size)", "",
               "| bed | grains | file to keff [s] | read | units | conductances | assembly | solve | analysis | "
