@@ -225,8 +225,8 @@ class KeffResult(Result):
             f"{d['solve_seconds']:.3f} s + set-up {d['setup_seconds']:.3f} s (total {d['seconds']:.3f} s)",
         ]
         if d["n_alpha_clamped"]:
-            lines.append(f"note: {d['n_alpha_clamped']} units had lambda outside the alpha fit's range [4, 1e6]; "
-                         "alpha used the clamped lambda")
+            lines.append(f"note: {d['n_alpha_clamped']} units had lambda outside the alpha fit's range [4, 1e6] of the "
+                         "paper's cylinders (M21); alpha used the clamped lambda")
         s = d["pathways"]
         lines.append(f"heat shares: solid contact {s['solid_contact']:.1%}, gas around contacts "
                      f"{s['gas_contacting']:.1%}, gas across gaps {s['gas_separated']:.1%}")

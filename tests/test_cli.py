@@ -1,5 +1,7 @@
 """The command line: the demo, keff on a file, --json, and errors without tracebacks."""
 
+import contextlib
+import io
 import json
 import subprocess
 import sys
@@ -187,3 +189,19 @@ def test_a_missing_command_is_one_line(argv, prog, capsys):
     rc, out, err = run(argv, capsys)
     assert rc == 2 and out == "" and err.count("\n") == 1
     assert err.startswith(f"{prog}: error: ") and f"(see {prog} --help)" in err
+
+
+def test_keff_bob_sphere_model(tmp_path):
+    """--model bob-sphere (model.md section 14) runs end to end and differs from the paper's model in vacuum,
+    where its walls conduct 4 k_s a instead of 2 k_s a and no cylinder chokes the contacts."""
+    import netheat as nh
+    from netheat.cli import main
+    f = nh.write_packing(nh.gallery.simple_cubic((3, 3, 4), 1e-3, gap=-1e-7), tmp_path / "sc.dump")
+    out = {}
+    for model in ("bob", "bob-sphere"):
+        buf = io.StringIO()
+        with contextlib.redirect_stdout(buf):
+            assert main(["keff", str(f), "--model", model, "--pressure", "0", "--json"]) == 0
+        out[model] = json.loads(buf.getvalue())
+    assert out["bob-sphere"]["model"].startswith("bob-sphere")
+    assert out["bob-sphere"]["keff_inflow"] > 2 * out["bob"]["keff_inflow"] > 0  # 2.2x on this bed

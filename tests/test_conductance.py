@@ -206,3 +206,105 @@ def test_a_new_contact_model_is_one_registry_entry(monkeypatch, tmp_path, capsys
     p = nh.write_packing(pk, tmp_path / "sc.dump")
     assert main(["keff", str(p), "--model", "doubled", "--json"]) == 0
     assert '"model": "doubled"' in capsys.readouterr().out
+
+
+# ---------------------------------------------------------------------------------------------- bob-sphere
+def _sphere(lam, a=0.0, h=0.0, wall=False, k_s=100.0, r=1.0):
+    """G of the bob-sphere unit with continuum gas k_g = k_s / lam (lam = inf: vacuum) [W/K]."""
+    k_g = 0.0 if np.isinf(lam) else k_s / lam
+    return float(C.sphere_unit(k_s, k_g, lam, r, np.inf if wall else r, a, h)[0])
+
+
+def test_sphere_vacuum_is_finite_sphere_constriction():
+    """(M33) worked by hand: a/r = 0.1, c(0.1) = -0.00723 from the table; the vacuum unit FE gives
+    G / (2 k_s a) = 0.93423 (validation/contact_model_table.json)."""
+    a, k_s = 0.1, 100.0
+    Rs = (np.log(10.0) / (4 * np.pi) - 0.00723) / k_s
+    G = 1.0 / (1.0 / (2 * k_s * a) + 2 * Rs)
+    assert _sphere(np.inf, a) == pytest.approx(G, rel=1e-12)
+    assert G / (2 * k_s * a) == pytest.approx(0.93423, abs=2e-4)
+
+
+def test_sphere_wall_is_half_of_the_mirror_pair():
+    """(M32): G_wall(r, a or h) = 2 G_pair(r, r, a or 2h) at every lambda, vacuum included."""
+    for lam in (4.0, 30.0, 1e3, 1e5, np.inf):
+        assert _sphere(lam, a=0.02, wall=True) == pytest.approx(2 * _sphere(lam, a=0.02), rel=1e-12)
+        if np.isfinite(lam):
+            assert _sphere(lam, h=1e-3, wall=True) == pytest.approx(2 * _sphere(lam, h=2e-3), rel=1e-12)
+    # the wall's solid term is one half-space against a perfect conductor: ~4 k_s a in vacuum, not 2 k_s a
+    assert 3.8 < _sphere(np.inf, a=0.01, wall=True) / (100.0 * 0.01) < 4.0
+
+
+def test_sphere_limits():
+    """lambda -> inf tends to vacuum; small lambda stays near the paper's model (alpha_g ~ alpha to <= 6 %);
+    separated units in vacuum conduct nothing and give no NaN."""
+    for a in (0.002, 0.05, 0.2):
+        assert _sphere(1e12, a) == pytest.approx(_sphere(np.inf, a), rel=1e-3)
+    for lam in (4.0, 10.0, 30.0):
+        for a, h in ((0.01, 0.0), (0.0, 1e-4)):
+            u = C.bob_contact(100.0, 100.0 / lam, lam, 1.0, a) if a else C.bob_separated(100.0 / lam, lam, 1.0, h)
+            g_bob = 1.0 / (1.0 / float(u) + 2 * float(C.cylinder_resistance(1.0, 100.0, C.alpha(lam), 1.0)))
+            assert _sphere(lam, a, h) == pytest.approx(g_bob, rel=0.06)
+    G = C.sphere_unit(1.0, 0.0, np.inf, [1.0, 1.0], [1.0, np.inf], 0.0, [1e-3, 1e-3])[0]
+    assert np.all(G == 0.0)
+
+
+@pytest.mark.parametrize("lam", [10.0, 1e3, 1e5])
+def test_sphere_continuity_at_thresholds(lam):
+    """No jump at the beta thresholds of (M19) nor at the xi thresholds of (M15)-(M16)."""
+    eps = 1e-9
+    for beta in (C.BETA_LOW, C.BETA_HIGH):
+        a = beta / lam
+        assert _sphere(lam, a * (1 - eps)) == pytest.approx(_sphere(lam, a * (1 + eps)), rel=1e-6)
+    for xi in (C.XI_LOW, C.XI_HIGH):
+        h = xi / lam ** 2
+        assert _sphere(lam, h=h * (1 - eps)) == pytest.approx(_sphere(lam, h=h * (1 + eps)), rel=1e-6)
+
+
+def test_sphere_interpolants():
+    """(M33)/(M34): the tables are reproduced at their points; alpha_g is monotone and extends beyond 1e3."""
+    for x, c in C.SPHERE_C_TABLE:
+        assert float(C.sphere_bulk_constant(x)) == pytest.approx(c, abs=1e-12)
+    for lam, a in C.SPHERE_ALPHA_G_TABLE:
+        assert float(C.sphere_gas_alpha(lam)) == pytest.approx(a, rel=1e-12)
+    al = C.sphere_gas_alpha(np.logspace(0, 7, 50))
+    assert np.all(np.diff(al) <= 0) and np.all(al > 0)
+    assert float(C.sphere_gas_alpha(1.0)) == pytest.approx(C.SPHERE_ALPHA_G_TABLE[0][1])
+
+
+def test_sphere_model_in_registry_and_network():
+    """'bob-sphere' is a registered model: ContactModel, describe(), the --model choices; its record is
+    consistent (1/G = 1/H_cont + R_i + R_j) and a gallery bed in vacuum (a/R = 0.01) conducts at least ~ Holm's
+    2 k_s a per contact, more than twice what 'bob' gives."""
+    from netheat.pipeline import model_choices
+
+    assert "bob-sphere" in C.CONTACT_MODELS and "bob-sphere" in model_choices()
+    gas = nh.Gas.helium(1e5, 300.0)
+    cm = C.ContactModel(nh.materials.GLASS, gas, model="bob-sphere")
+    assert cm.describe().startswith("bob-sphere")
+    u = find_units(nh.gallery.chain(3, R, gap=-2e-6, wall_gap=-1e-6))
+    c = C.conductances(u, cm)
+    assert np.allclose(1 / c.G, 1 / c.H_cont + c.R_cyl_i + c.R_cyl_j, rtol=1e-12)
+    assert np.all((c.H_solid > 0) & (c.H_solid < c.H_cont))
+    vac = nh.Gas.helium(0.0, 300.0)
+    pk = nh.gallery.simple_cubic((3, 3, 4), 1e-3, gap=-2e-7)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        k_s = nh.effective_conductivity(pk, nh.materials.GLASS, vac, model="bob-sphere")
+        k_b = nh.effective_conductivity(pk, nh.materials.GLASS, vac)
+        k_h = nh.effective_conductivity(pk, nh.materials.GLASS, vac, model="contact-radius")   # 2 k_s a only
+    assert k_s.keff_inflow > 0.95 * k_h.keff_inflow and k_s.keff_inflow > 2 * k_b.keff_inflow
+
+
+def test_sphere_against_a_small_unit_fe():
+    """A fresh coarse FE point (not in the tables): the vacuum unit at a/r = 0.15 and a gas unit at lambda = 50,
+    r_cont/r = 0.03 (beta = 1.5), against the model: <= 0.5 % in vacuum, <= 5 % with gas (validation/
+    contact_model_fe.md has the full check)."""
+    pytest.importorskip("skfem")
+    pytest.importorskip("gmsh")
+    from netheat.fe import ContactUnitFE, UnitMeshOptions
+
+    q = ContactUnitFE(0.15, 0.0, False, True, UnitMeshOptions(refine=2.0)).solve(np.inf).Q_fe
+    assert _sphere(np.inf, 0.15) == pytest.approx(q, rel=5e-3)
+    q = ContactUnitFE(0.03, 0.0, False, False, UnitMeshOptions(refine=2.0)).solve(50.0).Q_fe
+    assert _sphere(50.0, 0.03) == pytest.approx(q, rel=0.05)

@@ -12,9 +12,10 @@ the bottom plate and the lid, wall resistances included, as an experiment sees t
 
 Usage::
 
-    python validation/glass_steel_load.py [--grains 400] [--overwrite]
+    python validation/glass_steel_load.py [--grains 400] [--overwrite] [--model bob-sphere]
 
-Writes validation/glass_steel_load.csv and .png.
+Writes validation/glass_steel_load.csv and .png; with ``--model NAME`` other than 'bob' it writes
+glass_steel_load_NAME.{csv,json,png} instead, with the 'bob' keff on the same packings beside it.
 """
 
 from __future__ import annotations
@@ -50,7 +51,10 @@ def main(argv=None):
     ap.add_argument("--grains", type=int, default=400)
     ap.add_argument("--cylinder", type=float, default=6e-3, help="cylinder radius [m]")
     ap.add_argument("--overwrite", action="store_true")
+    ap.add_argument("--model", default="bob", choices=list(nh.conductance.CONTACT_MODELS),
+                    help="contact model (model.md); not 'bob': outputs named glass_steel_load_<model>.*")
     a = ap.parse_args(argv)
+    stem = "glass_steel_load" if a.model == "bob" else f"glass_steel_load_{a.model}"
     from netheat.lammps import compress, pour
     warnings.simplefilter("ignore")
     cache = HERE / ".cache"
@@ -76,7 +80,7 @@ def main(argv=None):
                         "settled": res.settled, "seconds": time.perf_counter() - t}
                 (cache / (path.name + ".measured.json")).write_text(json.dumps(meas))
             prev = pk
-            k = nh.effective_conductivity(pk, solid, GAS)
+            k = nh.effective_conductivity(pk, solid, GAS, model=a.model)
             st = nh.structure(pk)
             sh = k.pathways
             rows.append({"solid": solid.name, "load_MPa": load / 1e6, "stress_measured_MPa": (meas["stress"] or 0) / 1e6,
@@ -88,6 +92,10 @@ def main(argv=None):
                          "solid_contact_share": sh["solid_contact"],
                          "band_lo": BANDS[solid.name][0], "band_hi": BANDS[solid.name][1],
                          "route_ii_contact_only": ROUTE_II[solid.name].get(load), "ZBS_flat": ZBS_FLAT[solid.name]})
+            if a.model != "bob":
+                kb = nh.effective_conductivity(pk, solid, GAS)
+                rows[-1].update(model=a.model, keff_inflow_bob=kb.keff_inflow, keff_gradient_bob=kb.keff_gradient,
+                                solid_contact_share_bob=kb.pathways["solid_contact"])
             print({k_: (f"{v:.4g}" if isinstance(v, float) else v) for k_, v in rows[-1].items()}, flush=True)
     slopes = {}
     for name in ("glass", "steel304"):
@@ -99,14 +107,15 @@ def main(argv=None):
     w = csv.DictWriter(buf, fieldnames=list(rows[0]))
     w.writeheader()
     w.writerows(rows)
-    atomic_write_text(HERE / "glass_steel_load.csv", buf.getvalue(), overwrite=a.overwrite)
+    atomic_write_text(HERE / f"{stem}.csv", buf.getvalue(), overwrite=a.overwrite)
     summary = {"slopes_per_decade_W_mK": slopes, "seconds": time.perf_counter() - t0, "grains": a.grains,
                "cylinder_diameter_mm": 2 * a.cylinder * 1e3,
-               "command": f"python validation/glass_steel_load.py --grains {a.grains}"}
-    atomic_write_text(HERE / "glass_steel_load.json", json.dumps(summary, indent=1) + "\n", overwrite=a.overwrite)
+               "command": f"python validation/glass_steel_load.py --grains {a.grains}"
+                          + ("" if a.model == "bob" else f" --model {a.model}")}
+    atomic_write_text(HERE / f"{stem}.json", json.dumps(summary, indent=1) + "\n", overwrite=a.overwrite)
     print(json.dumps(summary, indent=1))
     from matplotlib.figure import Figure
-    png = HERE / "glass_steel_load.png"
+    png = HERE / f"{stem}.png"
     if png.exists() and not a.overwrite:
         raise SystemExit(f"{png} exists; pass --overwrite")
     fig = Figure(figsize=(6.4, 4.4), constrained_layout=True)
@@ -117,12 +126,15 @@ def main(argv=None):
         ax.semilogx(L, [r["keff_inflow"] for r in sel], "o-", color=c, label=f"netheat {name}, inflow [2-16]")
         ax.semilogx(L, [r["keff_gradient"] for r in sel], "s--", color=c, mfc="none",
                     label=f"netheat {name}, gradient [2-17]")
+        if a.model != "bob":
+            ax.semilogx(L, [r["keff_inflow_bob"] for r in sel], "x:", color=c, label=f"{name}, 'bob' inflow")
         ax.axhspan(*BANDS[name], color=c, alpha=0.15, label=f"{name} unloaded band (M)")
         ri = sorted(ROUTE_II[name].items())
         ax.semilogx([p / 1e6 for p, _ in ri], [v for _, v in ri], ":", color=c, label=f"{name} contact-only route (M)")
     ax.set_xlabel("load [MPa]")
     ax.set_ylabel("k_eff [W/m/K]")
-    ax.set_title(f"2 mm beads in air, {a.grains} grains, cylinder D = {2 * a.cylinder * 1e3:.0f} mm")
+    ax.set_title(f"2 mm beads in air, {a.grains} grains, cylinder D = {2 * a.cylinder * 1e3:.0f} mm"
+                 + ("" if a.model == "bob" else f", model {a.model}"))
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=6)
     fig.savefig(png, dpi=120)

@@ -16,9 +16,10 @@ A size check repeats the 0.1 MPa, 20 C case with half and double the grains (and
 
 Usage::
 
-    python validation/li4sio4_helium.py [--grains 2000] [--overwrite]
+    python validation/li4sio4_helium.py [--grains 2000] [--overwrite] [--model bob-sphere]
 
-Writes validation/li4sio4_helium.csv and .png.
+Writes validation/li4sio4_helium.csv and .png; with ``--model NAME`` other than 'bob' it writes
+li4sio4_helium_NAME.{csv,json,png} instead, with the 'bob' keff on the same cell beside it.
 """
 
 from __future__ import annotations
@@ -70,8 +71,9 @@ def make_cell(n, seed, cache: Path):
     return pk, meas
 
 
-def keff_cell(pk, p, T_C):
-    res = nh.effective_conductivity(pk, nh.materials.LI4SIO4, nh.Gas.helium(p, T_C + 273.15), walls="none")
+def keff_cell(pk, p, T_C, model="bob"):
+    res = nh.effective_conductivity(pk, nh.materials.LI4SIO4, nh.Gas.helium(p, T_C + 273.15), walls="none",
+                                    model=model)
     K = res.keff_tensor
     return float(np.trace(K) / 3), K, res
 
@@ -80,7 +82,10 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--grains", type=int, default=2000)
     ap.add_argument("--overwrite", action="store_true")
+    ap.add_argument("--model", default="bob", choices=list(nh.conductance.CONTACT_MODELS),
+                    help="contact model (model.md); not 'bob': outputs named li4sio4_helium_<model>.*")
     a = ap.parse_args(argv)
+    stem = "li4sio4_helium" if a.model == "bob" else f"li4sio4_helium_{a.model}"
     warnings.simplefilter("ignore")
     cache = HERE / ".cache"
     cache.mkdir(exist_ok=True)
@@ -90,7 +95,7 @@ def main(argv=None):
     rows = []
     for T_C in TEMPS_C:
         for p in PRESSURES:
-            k, K, res = keff_cell(pk, p, T_C)
+            k, K, res = keff_cell(pk, p, T_C, a.model)
             aniso = float((np.max(np.diag(K)) - np.min(np.diag(K))) / k)
             ref, label, src = None, "", ""
             if p == 1e5:
@@ -105,6 +110,10 @@ def main(argv=None):
                          "reference_source": src, "label": label,
                          "deviation": None if ref is None else (k - ref) / ref, "ZBS_gamma0.075": zbs,
                          "deviation_ZBS": None if zbs is None else (k - zbs) / zbs})
+            if a.model != "bob":
+                kb = keff_cell(pk, p, T_C)[0]
+                rows[-1].update(model=a.model, keff_bob=kb,
+                                deviation_bob=None if ref is None else (kb - ref) / ref)
             print(f"T {T_C:5.0f} C  p {p:8.3g} Pa  keff {k:.4f}  (aniso {aniso:.1%})"
                   + (f"  ref {ref:.3f} ({(k - ref) / ref:+.1%})" if ref else "")
                   + (f"  ZBS {zbs:.3f}" if zbs else ""), flush=True)
@@ -112,7 +121,7 @@ def main(argv=None):
     size_rows = []
     for n, seed in ((a.grains // 2, 1), (a.grains, 2), (2 * a.grains, 1)):
         pk2, m2 = make_cell(n, seed, cache)
-        k2, _, _ = keff_cell(pk2, 1e5, 20.0)
+        k2, _, _ = keff_cell(pk2, 1e5, 20.0, a.model)
         size_rows.append({"grains": n, "seed": seed, "cell_mm": float(pk2.box.lengths[0] * 1e3), "phi": m2["phi"],
                           "keff": k2})
         print(f"size check: N {n} seed {seed}: L = {pk2.box.lengths[0] * 1e3:.2f} mm, phi {m2['phi']:.4f}, "
@@ -128,12 +137,13 @@ def main(argv=None):
     w2 = csv.DictWriter(buf, fieldnames=list(size_rows[0]))
     w2.writeheader()
     w2.writerows(size_rows)
-    atomic_write_text(HERE / "li4sio4_helium.csv", buf.getvalue(), overwrite=a.overwrite)
-    plot(rows, HERE / "li4sio4_helium.png", a.overwrite)
+    atomic_write_text(HERE / f"{stem}.csv", buf.getvalue(), overwrite=a.overwrite)
+    plot(rows, HERE / f"{stem}.png", a.overwrite)
     summary = {"grains": pk.n_grains, "phi": meas["phi"], "cell_mm": float(pk.box.lengths[0] * 1e3),
                "seconds": time.perf_counter() - t0, "size_check": size_rows,
-               "command": f"python validation/li4sio4_helium.py --grains {a.grains}"}
-    atomic_write_text(HERE / "li4sio4_helium.json", json.dumps(summary, indent=1) + "\n", overwrite=a.overwrite)
+               "command": f"python validation/li4sio4_helium.py --grains {a.grains}"
+                          + ("" if a.model == "bob" else f" --model {a.model}")}
+    atomic_write_text(HERE / f"{stem}.json", json.dumps(summary, indent=1) + "\n", overwrite=a.overwrite)
     print(json.dumps(summary, indent=1))
 
 
