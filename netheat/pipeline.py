@@ -24,7 +24,7 @@ def model_choices() -> tuple:
     Examples
     --------
     >>> model_choices()
-    ('bob', 'contact-radius', 'auto')
+    ('bob', 'contact-radius', 'bob-sphere', 'auto')
     """
     return tuple(CONTACT_MODELS) + ("auto",)
 
