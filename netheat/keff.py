@@ -390,10 +390,13 @@ def warm_start(A, b, fields) -> np.ndarray:
     True
     """
     V = np.atleast_2d(np.asarray(fields, dtype=np.float64))
-    Q, _ = np.linalg.qr(np.vstack([np.ones(V.shape[1]), V]).T)
-    AQ = np.column_stack([A @ Q[:, k] for k in range(Q.shape[1])])
-    c = np.linalg.lstsq(Q.T @ AQ, Q.T @ b, rcond=1e-12)[0]
-    return Q @ c
+    V = np.vstack([np.ones(V.shape[1]), V])
+    V /= np.linalg.norm(V, axis=1)[:, None]
+    AV = (A @ V.T).T
+    # The Gram system of nearly parallel fields is ill-conditioned; a least-squares solve with a cut-off keeps
+    # the start well defined (it only needs to be good, CG makes it exact).
+    c = np.linalg.lstsq(V @ AV.T, V @ b, rcond=1e-10)[0]
+    return c @ V
 
 
 def energy_rescale(A, b, x) -> np.ndarray:
