@@ -3,9 +3,9 @@
 A pressure or temperature changes the conductances but not the geometry: the contact units (the neighbour
 search), the components, the active grains and the sparsity of A are the same for every condition in which the
 same units conduct (in a gas every unit does). :func:`sweep_scene` finds the units once, reuses the
-:class:`~netheat.network.AssemblyPlan` while it matches, and starts each solve from the previous condition's
-temperature field (conditions are solved in order of temperature, then pressure, so neighbours are close; the
-results come back in the order asked). Each condition's result is the full :class:`~netheat.KeffResult` of a
+:class:`~netheat.network.AssemblyPlan` while it matches, and starts each solve from the best combination
+(Galerkin) of the latest solved conditions' temperature fields (conditions are solved in order of gas,
+temperature, then pressure, so neighbours are close; the results come back in the order asked). Each condition's result is the full :class:`~netheat.KeffResult` of a
 single solve, equal to it to the solver tolerance.
 
 Periodic cells (``walls='none'``) reuse the neighbour list only (the units are re-found from it per condition).
@@ -82,9 +82,11 @@ class SweepResult:
                  f"{'gas':>8} {'pressure [Pa]':>14} {'T [K]':>9} {'keff [W/m/K]':>14} {'solver':>18} {'its':>5} "
                  f"{'solve [s]':>9}"]
         for c, r in zip(self.conditions, self.results):
-            st = r.stats
+            sts = r.stats if isinstance(r.stats, list) else [r.stats]  # a periodic cell: one solve per axis
+            its = sum(st.iterations for st in sts)
+            solve = sum(st.seconds - st.setup_seconds for st in sts)
             lines.append(f"{c['gas']:>8} {c['pressure']:>14.6g} {c['temperature']:>9.6g} {r.keff:>14.6g} "
-                         f"{st.solver:>18} {st.iterations:>5d} {st.seconds - st.setup_seconds:>9.4f}")
+                         f"{sts[0].solver:>18} {its:>5d} {solve:>9.4f}")
         return "\n".join(lines)
 
 

@@ -65,6 +65,7 @@ def test_periodic_sweep_matches_single_cells():
     for p, r in zip((1e3, 1e5), sw.results):
         one = nh.effective_conductivity(pk, nh.materials.GLASS, nh.Gas.helium(p), walls="none")
         assert np.allclose(r.keff_tensor, one.keff_tensor, rtol=1e-9)
+    assert "sweep of 2 conditions" in sw.summary() and len(sw.to_dict()["sweep"]) == 2
 
 
 def test_sweep_bad_input(bed):
