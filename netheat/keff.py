@@ -30,8 +30,9 @@ DELTA_T_MIN = 1e-6
 
 #: Default relative residual of the walled system A theta = g_hot, theta = (T - T_cold) / delta_T. At 1e-8
 #: keff (an energy of the solution, error ~ residual^2) is exact to ~1e-14 and every grain temperature to
-#: ~1e-8 delta_T (benchmarks/everyday_path.md: better on both counts than the former 1e-10 on absolute
-#: temperatures, with 15-20 % fewer iterations).
+#: ~1e-8 delta_T: measured on random and FCC beds of 1.6e4-2e4 grains at 10 Pa and 1e5 Pa, better on both
+#: counts than the former 1e-10 on absolute temperatures (keff ~1e-8, T ~4e-8 delta_T), with 15-20 % fewer
+#: iterations (README, Solvers).
 DEFAULT_TOL = 1e-8
 
 
@@ -465,7 +466,7 @@ def walled_from_units(packing: Packing, units: Units, model: ContactModel, delta
             "scene (in vacuum only overlapping contacts conduct)", solver=solver)
     # Solved for theta = (T - T_cold) / delta_T, A theta = g_hot: the relative residual then measures the
     # heat drive, not the absolute temperature (~300 K of offset for 1 K across the bed), and keff, an energy
-    # of the solution, converges as the square of the residual (benchmarks/everyday_path.md).
+    # of the solution, converges as the square of the residual (tests/test_sweeps.py checks it against LU).
     theta0 = None
     if x0 is not None:
         V = np.atleast_2d(np.asarray(x0, dtype=np.float64))

@@ -41,7 +41,7 @@ AUTO_JACOBI_MAXITER = 300
 #: BLAS threads inside a solve (None leaves the BLAS libraries' own setting). The Krylov loops of scipy and
 #: pyamg call BLAS level-1 kernels (dot, norm) on vectors of one value per grain, which gain nothing from
 #: threads and lose badly when the cores are busy: on a 1e5-grain bed with two other jobs on the 2 cores,
-#: Jacobi-CG took 5.4 s with OpenBLAS's 2 threads and 0.45 s with one (benchmarks/everyday_path.md).
+#: Jacobi-CG took 5.4 s with OpenBLAS's 2 threads and 0.45 s with one (benchmarks/README.md).
 BLAS_THREADS = 1
 
 # Made once, after numpy, scipy and pyamg have loaded their BLAS libraries (threadpoolctl only limits the
