@@ -31,7 +31,7 @@ DELTA_T_MIN = 1e-6
 #: Default relative residual of the walled system A theta = g_hot, theta = (T - T_cold) / delta_T. At 1e-8
 #: keff (an energy of the solution, error ~ residual^2) is exact to ~1e-14 and every grain temperature to
 #: ~1e-8 delta_T: measured on random and FCC beds of 1.6e4-2e4 grains at 10 Pa and 1e5 Pa, better on both
-#: counts than the former 1e-10 on absolute temperatures (keff ~1e-8, T ~4e-8 delta_T), with 15-20 % fewer
+#: counts than the former 1e-10 on absolute temperatures (keff ~1e-8, T ~4e-8 delta_T), with about 15 % fewer
 #: iterations (README, Solvers).
 DEFAULT_TOL = 1e-8
 
@@ -528,4 +528,5 @@ def solve_scene(packing: Packing, model: ContactModel, axis="z", walls: str = "b
                                balance_tol=balance_tol, bin_width=bin_width)
 
 
-__all__ = ["walled_conductivity", "walled_from_units", "warm_start", "energy_rescale", "check_delta_T", "solve_scene", "KeffResult", "gradient_fit", "grain_heat", "unit_heat", "grain_flow"]
+__all__ = ["walled_conductivity", "walled_from_units", "warm_start", "energy_rescale", "check_delta_T", "solve_scene",
+           "KeffResult", "gradient_fit", "grain_heat", "unit_heat", "grain_flow"]

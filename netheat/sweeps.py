@@ -5,8 +5,9 @@ search), the components, the active grains and the sparsity of A are the same fo
 same units conduct (in a gas every unit does). :func:`sweep_scene` finds the units once, reuses the
 :class:`~netheat.network.AssemblyPlan` while it matches, and starts each solve from the best combination
 (Galerkin) of the latest solved conditions' temperature fields (conditions are solved in order of gas,
-temperature, then pressure, so neighbours are close; the results come back in the order asked). Each condition's result is the full :class:`~netheat.KeffResult` of a
-single solve, equal to it to the solver tolerance.
+temperature, then pressure, so neighbours are close; the results come back in the order asked). Each
+condition's result is the full :class:`~netheat.KeffResult` of a single solve, equal to it to the solver
+tolerance.
 
 Periodic cells (``walls='none'``) reuse the neighbour list only (the units are re-found from it per condition).
 """
@@ -22,9 +23,8 @@ import numpy as np
 from .conductance import ContactModel
 from .contact_units import find_units
 from .errors import InputError
-from .keff import check_delta_T, walled_from_units
+from .keff import check_delta_T, solve_scene, walled_from_units
 from .packing import Packing
-from .periodic import periodic_conductivity
 
 #: How many of the latest solutions span the warm start of the next condition (keff.warm_start).
 WARM_FIELDS = 3
@@ -141,15 +141,11 @@ def sweep_scene(packing: Packing, models, axis="z", walls: str = "box", delta_T:
     totals = dict.fromkeys(("conductances", "assembly", "solve", "analysis"), 0.0)
     reuse = {"plans_built": 0, "warm_starts": 0}
     order = sorted(range(len(models)), key=lambda k: _order_key(models[k]))
-    if walls == "none":
-        if delta_T != 1.0 or bin_width is not None:
-            raise InputError("a periodic cell (walls='none') imposes a unit gradient: delta_T and bin_width do not "
-                             "apply", field="walls", value=walls)
-        t1 = time.perf_counter()
+    if walls == "none":  # solve_scene checks what a periodic cell takes and dispatches to it
         for k in order:
-            results[k] = periodic_conductivity(packing, models[k], axis=axis, solver=solver, tol=tol,
-                                               balance_tol=balance_tol)
-        timings = {"units": 0.0, "conditions": time.perf_counter() - t1}
+            results[k] = solve_scene(packing, models[k], axis=axis, walls=walls, delta_T=delta_T, solver=solver,
+                                     tol=tol, balance_tol=balance_tol, bin_width=bin_width)
+        timings = {"conditions": time.perf_counter() - t0}
         return SweepResult(results, conditions, time.perf_counter() - t0, timings, reuse)
     for m in models:  # every condition's walls are checked before any work
         check_delta_T(delta_T, m.gas.temperature)
