@@ -84,18 +84,27 @@ def axis_index(axis) -> int:
 
 @dataclass(frozen=True)
 class Box:
-    """An orthogonal simulation box [m] with periodic flags per axis.
+    """A simulation box [m] with periodic flags per axis: orthogonal, or triclinic when tilted.
+
+    ``tilt`` = (xy, xz, yz) [m] are LAMMPS's tilt factors: the box is spanned from ``lo`` by the edge vectors
+    a = (Lx, 0, 0), b = (xy, Ly, 0), c = (xz, yz, Lz) with L = hi - lo. A tilted box must be periodic on all
+    three axes (a sheared periodic cell, which holds a shear stress at zero) and, as LAMMPS requires by default,
+    |xy| <= Lx / 2, |xz| <= Lx / 2, |yz| <= Ly / 2.
 
     Examples
     --------
     >>> b = Box([0, 0, 0], [1e-2, 1e-2, 2e-2], (True, True, False))
     >>> b.lengths
     array([0.01, 0.01, 0.02])
+    >>> t = Box([0, 0, 0], [1e-2, 1e-2, 1e-2], (True, True, True), tilt=(1e-3, 0, 0))
+    >>> t.triclinic, round(t.volume, 12), t.cartesian([0.5, 1.0, 0.0]).round(6).tolist()
+    (True, 1e-06, [0.006, 0.01, 0.0])
     """
 
     lo: np.ndarray
     hi: np.ndarray
     periodic: tuple = (False, False, False)
+    tilt: tuple = (0.0, 0.0, 0.0)
 
     def __post_init__(self):
         lo = np.asarray(self.lo, dtype=np.float64).reshape(3)
@@ -106,19 +115,75 @@ class Box:
         if np.any(hi <= lo):
             raise InputError(f"box hi must exceed lo on every axis, got lo={lo.tolist()}, hi={hi.tolist()}",
                              field="box", value=(lo.tolist(), hi.tolist()))
+        try:
+            tilt = tuple(float(t) for t in np.asarray(self.tilt, dtype=np.float64).reshape(3))
+        except (TypeError, ValueError):
+            raise InputError(f"box tilt must be three numbers (xy, xz, yz) [m], got {plain(self.tilt)!r}",
+                             field="xy xz yz", value=plain(self.tilt)) from None
+        periodic = tuple(bool(p) for p in self.periodic)
+        if not all(np.isfinite(tilt)):
+            raise InputError(f"box tilt must be finite, got {list(tilt)}", field="xy xz yz", value=list(tilt))
+        if any(tilt) and not all(periodic):
+            raise InputError(f"a tilted (triclinic) box must be periodic on all three axes, got tilt {list(tilt)} "
+                             f"with periodic flags {periodic}", field="xy xz yz", value=list(tilt))
+        L = hi - lo
+        for name, t, Lp in (("xy", tilt[0], L[0]), ("xz", tilt[1], L[0]), ("yz", tilt[2], L[1])):
+            if abs(t) > 0.5 * Lp * (1 + 1e-12):
+                raise InputError(f"box tilt {name} = {t:.9g} m exceeds half the box length along "
+                                 f"{name[0]} ({0.5 * Lp:.9g} m); LAMMPS's limit, beyond which a minimum image is "
+                                 "not the nearest", field=name, value=t)
         object.__setattr__(self, "lo", lo)
         object.__setattr__(self, "hi", hi)
-        object.__setattr__(self, "periodic", tuple(bool(p) for p in self.periodic))
+        object.__setattr__(self, "periodic", periodic)
+        object.__setattr__(self, "tilt", tilt)
 
     @property
     def lengths(self) -> np.ndarray:
-        """Edge lengths hi - lo [m]."""
+        """Edge lengths hi - lo [m] (for a tilted box: Lx, Ly, Lz, the diagonal of :attr:`matrix`)."""
         return self.hi - self.lo
 
     @property
     def volume(self) -> float:
-        """Box volume [m^3]."""
+        """Box volume [m^3] (Lx Ly Lz, also when tilted)."""
         return float(np.prod(self.lengths))
+
+    @property
+    def triclinic(self) -> bool:
+        """Whether any tilt factor is nonzero."""
+        return any(t != 0.0 for t in self.tilt)
+
+    @property
+    def matrix(self) -> np.ndarray:
+        """The edge vectors a, b, c as the columns of an upper-triangular (3, 3) matrix H [m]: x = lo + H s."""
+        Lx, Ly, Lz = self.lengths
+        xy, xz, yz = self.tilt
+        return np.array([[Lx, xy, xz], [0.0, Ly, yz], [0.0, 0.0, Lz]])
+
+    def fractional(self, x) -> np.ndarray:
+        """Fractional coordinates s = H^-1 (x - lo) of points x [m] (..., 3); s in [0, 1) inside the box."""
+        v = np.asarray(x, dtype=np.float64) - self.lo
+        Lx, Ly, Lz = self.lengths
+        xy, xz, yz = self.tilt
+        s = np.empty_like(v)
+        s[..., 2] = v[..., 2] / Lz
+        s[..., 1] = (v[..., 1] - yz * s[..., 2]) / Ly
+        s[..., 0] = (v[..., 0] - xy * s[..., 1] - xz * s[..., 2]) / Lx
+        return s
+
+    def cartesian(self, s) -> np.ndarray:
+        """Points x = lo + H s [m] of fractional coordinates s (..., 3)."""
+        return self.lo + np.asarray(s, dtype=np.float64) @ self.matrix.T
+
+    @property
+    def widths(self) -> np.ndarray:
+        """Distance between opposite faces per axis [m]: the lengths, or for a tilted cell its volume over the
+        area of the face spanned by the other two edge vectors (what a minimum image must stay within half of).
+        """
+        if not self.triclinic:
+            return self.lengths
+        H = self.matrix
+        faces = [np.cross(H[:, 1], H[:, 2]), np.cross(H[:, 2], H[:, 0]), np.cross(H[:, 0], H[:, 1])]
+        return np.array([self.volume / np.linalg.norm(f) for f in faces])
 
 
 @dataclass(frozen=True)
@@ -295,9 +360,17 @@ class Packing:
             box = Box(np.min(pos - rad[:, None], axis=0), np.max(pos + rad[:, None], axis=0))
         elif not isinstance(box, Box):
             raise InputError(f"box must be a netheat.Box, got {type(box).__name__}", field="box", path=src)
-        # Wrap periodic axes into [lo, hi); a centre outside a non-periodic axis is an error.
+        # Wrap periodic axes into [lo, hi) (a tilted box: fractional coordinates into [0, 1)); a centre outside
+        # a non-periodic axis is an error.
         L = box.lengths
-        for a in range(3):
+        if box.triclinic:
+            s = box.fractional(pos)
+            out = np.any((s < 0) | (s >= 1), axis=1)
+            if np.any(out):
+                s_out = np.mod(s[out], 1.0)
+                s_out[s_out >= 1.0] = 0.0  # mod can round up to 1
+                pos[out] = box.cartesian(s_out)
+        for a in range(3 if not box.triclinic else 0):
             if box.periodic[a]:
                 # Only centres outside [lo, hi) move: re-wrapping those inside would change them by a rounding.
                 out = (pos[:, a] < box.lo[a]) | (pos[:, a] >= box.hi[a])
@@ -386,6 +459,13 @@ class Packing:
     @cached_property
     def _tree(self):
         """A cKDTree over the centres, shifted to the box origin; periodic axes use the box period."""
+        if self.box.triclinic:
+            # Fractional coordinates times the edge lengths: an orthogonal periodic box in which distances are
+            # those of the tilted cell up to the factor of :meth:`_tilt_reach` (pairs_within widens its query).
+            u = np.mod(self.box.fractional(self.positions), 1.0)
+            u[u >= 1.0] = 0.0
+            u *= self.box.lengths
+            return cKDTree(u, boxsize=self.box.lengths)
         shifted = self.positions - self.box.lo
         boxsize = np.where(self.box.periodic, self.box.lengths, np.inf)
         if any(self.box.periodic):
@@ -402,11 +482,28 @@ class Packing:
         ``inplace=True`` changes a float64 array in place (no copy) and returns it.
         """
         v = vectors if inplace else np.array(vectors, dtype=np.float64, copy=True)
+        if self.box.triclinic:
+            # LAMMPS's order for an upper-triangular cell: c (z) first, then b (y), then a (x).
+            H = self.box.matrix
+            for a in (2, 1, 0):
+                k = np.round(v[..., a] / H[a, a])
+                for b in range(a + 1):
+                    v[..., b] -= k * H[b, a]
+            return v
         for a in range(3):
             if self.box.periodic[a]:
                 L = self.box.lengths[a]
                 v[..., a] -= L * np.round(v[..., a] / L)
         return v
+
+    def _tilt_reach(self) -> float:
+        """1 / (smallest singular value of H diag(1/L)): a tilted cell's distance |r| is at least the distance
+        in the tree's frame (fractional coordinates times L) divided by this, so a tree query this much wider
+        finds every pair within a cutoff. 1 for an orthogonal box."""
+        if not self.box.triclinic:
+            return 1.0
+        M = self.box.matrix / self.box.lengths[None, :]
+        return float(1.0 / np.linalg.svd(M, compute_uv=False).min()) * (1.0 + 1e-9)
 
     def neighbour_cutoff(self, eta: float = UNIT_ETA) -> float:
         """Centre distance within which every grain pair of a unit with cutoff h <= eta r_ij (M5) lies [m].
@@ -453,7 +550,8 @@ class Packing:
         cutoff = float(cutoff)
         kept = self.__dict__.get("_pairs")
         if kept is None or cutoff > kept[0]:
-            pairs = self._tree.query_pairs(cutoff, output_type="ndarray")
+            reach = cutoff * self._tilt_reach()
+            pairs = self._tree.query_pairs(reach, output_type="ndarray")
             if pairs.size == 0:
                 i, j, dist, sep = np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros(0), np.zeros((0, 3))
             else:
@@ -469,6 +567,9 @@ class Packing:
                 del cols
                 sep = self.minimum_image(sepT.T, inplace=True)
                 dist = np.sqrt(np.einsum("ij,ij->i", sep, sep))
+                if self.box.triclinic:  # the widened query: keep the pairs within the cutoff
+                    m = dist <= cutoff
+                    i, j, dist, sep = i[m], j[m], dist[m], np.ascontiguousarray(sep[m])
             for arr in (i, j, dist, sep):
                 arr.setflags(write=False)
             kept = (cutoff, i, j, dist, sep)

@@ -122,10 +122,11 @@ class PeriodicResult(Result):
         u = self.units
         st = self.stats
         n_cont = int(np.count_nonzero(u.contacting))
-        L = self.packing.box.lengths
+        box = self.packing.box
         a = self.axis
-        area = float(np.prod(np.delete(L, a)))
-        heat = self.keff * area / L[a]  # 1 K across the cell length along the axis
+        length = float(box.widths[a])  # between the faces normal to the axis (a tilted cell: not its edge)
+        area = box.volume / length
+        heat = self.keff * area / length  # 1 K across the cell length along the axis
         imb = self.energy_imbalances
         return {
             "keff_tensor": self.keff_tensor.tolist(),
@@ -133,7 +134,7 @@ class PeriodicResult(Result):
             "keff_note": "periodic cell: keff_inflow and keff_gradient both report keff_tensor[axis][axis]; "
                          "heat_inflow and heat_outflow are derived from it, keff_tensor[axis][axis] * area / "
                          "length, the heat through the cell for delta_T = 1 K across its length along axis",
-            "heat_inflow": heat, "heat_outflow": heat, "delta_T": 1.0, "length": float(L[a]), "area": area,
+            "heat_inflow": heat, "heat_outflow": heat, "delta_T": 1.0, "length": length, "area": area,
             "tensor_asymmetry": self.asymmetry,
             "n_grains": self.packing.n_grains, "n_units": u.n_units, "n_contacts": n_cont,
             "n_gaps": u.n_units - n_cont, "n_wall_units": 0, "n_floating": self.n_isolated,

@@ -110,9 +110,25 @@ def test_bad_value_names_grain(tmp_path):
     assert str(p) in str(e.value) and e.value.ids == (7,)
 
 
-def test_triclinic_refused(tmp_path):
-    p = write_dump_text(tmp_path / "tri.dump", [(1, 1, 0.005, 0.005, 0.005, 0.001)], flags="xy xz yz pp pp ff")
-    with pytest.raises(nh.InputError, match="triclinic"):
+def test_tilted_box_needs_three_periodic_axes(tmp_path):
+    p = tmp_path / "tri.dump"
+    p.write_text(HEADER.format(step=0, n=1, flags="xy xz yz pp pp ff", cols="id type x y z radius")
+                 .replace("0 0.01\n0 0.01\n0 0.02\n", "0 0.011 0.001\n0 0.01 0\n0 0.02 0\n")
+                 + "1 1 0.005 0.005 0.005 0.001\n")
+    with pytest.raises(nh.InputError, match="periodic on all three axes") as e:
+        nh.read_packing(p)
+    assert str(p) in str(e.value) and e.value.field == "BOX BOUNDS"
+
+
+def test_tilt_bound_lines_need_three_numbers(tmp_path):
+    p = write_dump_text(tmp_path / "tri.dump", [(1, 1, 0.005, 0.005, 0.005, 0.001)], flags="xy xz yz pp pp pp")
+    with pytest.raises(nh.InputError, match="must be 3 numbers 'lo_bound hi_bound tilt'"):
+        nh.read_packing(p)
+
+
+def test_general_triclinic_refused(tmp_path):
+    p = write_dump_text(tmp_path / "tri.dump", [(1, 1, 0.005, 0.005, 0.005, 0.001)], flags="abc origin pp pp pp")
+    with pytest.raises(nh.InputError, match="general triclinic"):
         nh.read_packing(p)
 
 

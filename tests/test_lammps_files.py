@@ -244,8 +244,10 @@ def test_dump_named_as_in_the_lammps_examples(written):
 
 
 @pytest.mark.parametrize("kind", ["dump", "data"])
-def test_triclinic_box_is_refused(tmp_path, kind):
-    """``region prism`` + ``create_box``: ``ITEM: BOX BOUNDS xy xz yz pp pp ff`` / an ``xy xz yz`` line."""
+def test_tilted_box_with_a_fixed_axis_is_refused(tmp_path, kind):
+    """``region prism`` + ``create_box`` with z fixed: ``ITEM: BOX BOUNDS xy xz yz pp pp ff`` / an ``xy xz yz``
+    line. netheat takes a tilted cell only when it is periodic on all three axes (a data file stores no boundary
+    flags: they are given here as LAMMPS had them)."""
     path = tmp_path / ("tri.dump" if kind == "dump" else "tri.data")
     with _start(tmp_path / "log.lammps") as lmp:
         for c in _system(triclinic=True):
@@ -257,5 +259,65 @@ def test_triclinic_box_is_refused(tmp_path, kind):
             lmp.command(f"write_data {path}")
     text = path.read_text()
     assert ("ITEM: BOX BOUNDS xy xz yz pp pp ff" in text) if kind == "dump" else ("xy xz yz" in text)
-    with pytest.raises(nh.InputError, match="(?i)triclinic.*not supported"):
-        nh.read_packing(path)
+    with pytest.raises(nh.InputError, match="periodic on all three axes") as e:
+        nh.read_packing(path, **({} if kind == "dump" else {"periodic": (True, True, False)}))
+    assert str(path) in str(e.value)
+
+
+TILT = (0.003, -0.002, 0.0025)  # xy, xz, yz [m] of the fully periodic prism below
+
+
+@pytest.fixture(scope="module")
+def tilted(tmp_path_factory):
+    """A fully periodic prism (tilt xy, xz, yz all nonzero) with 60 spheres at random, moved across the faces,
+    written by LAMMPS as dumps (x y z and scaled xs ys zs) and a data file; LAMMPS's own per-atom positions;
+    and LAMMPS's pair distances within 1.3 d (``pair_style zero`` + ``compute pair/local dist``)."""
+    d = tmp_path_factory.mktemp("lammps_tilted")
+    f = {"dump": d / "tri.dump", "scaled": d / "tri_scaled.dump", "data": d / "tri.data", "pairs": d / "pairs.dump"}
+    bounds = " ".join(f"{a} {b}" for a, b in zip(LO, HI))
+    cut = 1.3 * D
+    with _start(d / "log.lammps") as lmp:
+        for c in ["units si", "atom_style sphere", "atom_modify map array", "boundary p p p",
+                  f"region box prism {bounds} {TILT[0]} {TILT[1]} {TILT[2]} units box", "create_box 1 box",
+                  f"create_atoms 1 random 60 4321 NULL overlap {1.02 * D} maxtry 2000",
+                  f"set type 1 diameter {D}", f"set type 1 density {RHO}",
+                  f"displace_atoms all move {0.37 * (HI[0] - LO[0])} {-0.61 * (HI[1] - LO[1])} "
+                  f"{0.29 * (HI[2] - LO[2])} units box",
+                  f"pair_style zero {cut}", "pair_coeff * *", "neighbor 0.0 bin",
+                  "compute pl all pair/local dist", "compute pi all property/local patom1 patom2",
+                  "compute img all property/atom ix iy iz",
+                  f"dump pairs all local 1 {f['pairs']} c_pi[1] c_pi[2] c_pl", "dump_modify pairs format float %.17g",
+                  "run 0"]:
+            lmp.command(c)
+        st = _state(lmp)
+        lmp.command(f"write_dump all custom {f['dump']} id type x y z radius modify format float %.17g")
+        lmp.command(f"write_dump all custom {f['scaled']} id type xs ys zs radius modify format float %.17g")
+        lmp.command(f"write_data {f['data']}")
+    rows = [ln.split() for ln in f["pairs"].read_text().split("ITEM: ENTRIES")[1].strip().splitlines()[1:]]
+    pairs = {(min(int(a), int(b)), max(int(a), int(b))): float(r) for a, b, r in rows}
+    return f, st, pairs
+
+
+@pytest.mark.parametrize("kind", ["dump", "scaled", "data"])
+def test_tilted_cell_from_lammps_files(tilted, kind):
+    """netheat reads LAMMPS's restricted-triclinic files: the tilt factors exactly, the box bounds from the
+    bounding box of the dump to 1e-15 m, positions to LAMMPS's own (bit for bit from a dump's x y z, 1e-16 m
+    from the data file, 1e-12 of the box from xs ys zs), and every pair within 1.3 d at LAMMPS's own
+    minimum-image distance (1e-15 m), none more."""
+    f, st, pairs = tilted
+    pk = nh.read_packing(f[kind])
+    assert pk.box.triclinic and pk.box.periodic == (True, True, True)
+    assert pk.box.tilt == TILT
+    np.testing.assert_allclose(pk.box.lo, LO, rtol=0, atol=1e-15)
+    np.testing.assert_allclose(pk.box.hi, HI, rtol=0, atol=1e-15)
+    ids, _, x, r = _by_id(pk)
+    np.testing.assert_array_equal(ids, st["ids"])
+    # write_data passes a tilted cell's positions through LAMMPS's fractional coordinates: an ulp off the
+    # values in memory (3.5e-18 m measured), which the dump writes as they are.
+    tol = {"dump": 0.0, "data": 1e-16, "scaled": SCALED_TOL * max(np.subtract(HI, LO))}[kind]
+    np.testing.assert_allclose(x, st["x"], rtol=0, atol=tol)
+    np.testing.assert_array_equal(r, st["radius"])
+    i, j, dist = pk.pairs_within(1.3 * D)
+    got = {(min(a, b), max(a, b)): v for a, b, v in zip(pk.ids[i].tolist(), pk.ids[j].tolist(), dist.tolist())}
+    assert len(pairs) > 20 and got.keys() == pairs.keys()
+    np.testing.assert_allclose([got[k] for k in pairs], list(pairs.values()), rtol=0, atol=1e-15)

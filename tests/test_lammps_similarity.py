@@ -49,11 +49,15 @@ def periodic_cell():
 
 
 def test_force_similar_periodic_cell_settles_at_the_target_stress(periodic_cell):
-    """The servo settles with every diagonal stress of the cell within 1 % of the target (LAMMPS's virial,
-    divided by s = E*_sim / E*_real = 1e-3), and the packing records that its overlaps belong to the real modulus."""
+    """The servo settles at the target stress tensor: every diagonal stress within 1 % of the target and every
+    shear stress within 1 % of it from zero (LAMMPS's virial, divided by s = E*_sim / E*_real = 1e-3; the cell's
+    tilt follows the shear stresses, which an orthogonal cell of this size leaves at 1.5-5 % of the pressure),
+    and the packing records that its overlaps belong to the real modulus."""
     pk, m = periodic_cell
     assert m["settled"] and m["similarity"] and m["force_scale"] == pytest.approx(1e-3)
     assert np.all(np.abs(np.array(m["stress"][:3]) - 1e5) <= 0.01 * 1e5)
+    assert np.all(np.abs(np.array(m["stress"][3:])) <= 0.01 * 1e5)
+    assert pk.box.triclinic and pk.box.tilt == tuple(m["tilt"]) and np.all(np.abs(m["tilt_strain"]) < 0.05)
     assert pk.metadata["E_contact"] == nh.materials.LI4SIO4.E and hertz_radius_scale(pk, nh.materials.LI4SIO4) == 1
 
 
@@ -78,11 +82,12 @@ def test_force_similar_periodic_overlaps_follow_hertz_at_the_real_modulus(period
 
 def test_soft_periodic_cell_without_similarity_settles_at_the_real_stress():
     """The former protocol (similarity off: the soft grains pressed to the real 0.1 MPa, overlaps ~100x too
-    deep) settles too, each diagonal stress within 1 %, and records E_sim so that netheat scales the contact
-    radii by (E*_sim/E*_real)^(1/3) = 0.1. (Its deep target overlap once made the servo ask for a strain below -1.)"""
+    deep; here also in an orthogonal cell, ``shear=False``) settles too, each diagonal stress within 1 %, and
+    records E_sim so that netheat scales the contact radii by (E*_sim/E*_real)^(1/3) = 0.1. (Its deep target
+    overlap once made the servo ask for a strain below -1.)"""
     from netheat.lammps.periodic_cell import compress_periodic
     d = np.random.default_rng(2).uniform(0.25e-3, 0.63e-3, 120)
-    pk, m = compress_periodic(d, nh.materials.LI4SIO4, pressure=1e5, seed=2, similarity=False)
-    assert m["settled"] and not m["similarity"] and m["force_scale"] == 1.0
+    pk, m = compress_periodic(d, nh.materials.LI4SIO4, pressure=1e5, seed=2, similarity=False, shear=False)
+    assert m["settled"] and not m["similarity"] and m["force_scale"] == 1.0 and not pk.box.triclinic
     assert np.all(np.abs(np.array(m["stress"][:3]) - 1e5) <= 0.01 * 1e5)
     assert hertz_radius_scale(pk, nh.materials.LI4SIO4) == pytest.approx(0.1, rel=1e-9)

@@ -67,13 +67,17 @@ D_RANGE = (0.25e-3, 0.63e-3)
 SIGMA_SB = 5.670374419e-8
 
 #: name -> (grains, seed, compress_periodic options, size distribution)
+#: The cells of session 5 were pressed in orthogonal boxes (shear stresses measured, not held: ``shear=False``);
+#: the ``tilted`` cells hold them at zero with a triclinic cell (compress_periodic's default since): one factor.
+ORTHO = {"shear": False}
 CELLS = {
-    **{f"base_s{k}": (2000, k, {}, "number") for k in (1, 2, 3)},
-    "n1000_s1": (1000, 1, {}, "number"),
-    "n4000_s1": (4000, 1, {}, "number"),
-    "soft_s1": (2000, 1, {"similarity": False}, "number"),
-    **{f"dense_s{k}": (2000, k, {"friction_compress": 0.0}, "number") for k in (1, 2)},
-    **{f"volume_s{k}": (2000, k, {}, "volume") for k in (1, 2, 3)},
+    **{f"base_s{k}": (2000, k, ORTHO, "number") for k in (1, 2, 3)},
+    "n1000_s1": (1000, 1, ORTHO, "number"),
+    "n4000_s1": (4000, 1, ORTHO, "number"),
+    "soft_s1": (2000, 1, {"similarity": False, **ORTHO}, "number"),
+    **{f"dense_s{k}": (2000, k, {"friction_compress": 0.0, **ORTHO}, "number") for k in (1, 2)},
+    **{f"volume_s{k}": (2000, k, ORTHO, "volume") for k in (1, 2, 3)},
+    **{f"tilted_s{k}": (2000, k, {}, "number") for k in (1, 2, 3)},
 }
 
 # docs/validation-data.md section 2.2/2.3 (label S: fits, quoted as printed there; +-10 %)
@@ -120,13 +124,13 @@ def save_cell(pk, measured, path: Path):
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_suffix(".tmp.npz")
     np.savez_compressed(tmp, positions=pk.positions, radii=pk.radii, ids=pk.ids, lo=pk.box.lo, hi=pk.box.hi,
-                        metadata=json.dumps(pk.metadata), measured=json.dumps(measured))
+                        tilt=np.array(pk.box.tilt), metadata=json.dumps(pk.metadata), measured=json.dumps(measured))
     tmp.replace(path)  # atomic
 
 
 def load_cell(path: Path):
     z = np.load(path)
-    box = nh.Box(z["lo"], z["hi"], (True, True, True))
+    box = nh.Box(z["lo"], z["hi"], (True, True, True), tuple(z["tilt"]) if "tilt" in z else (0.0, 0.0, 0.0))
     pk = nh.Packing(z["positions"], z["radii"], box=box, ids=z["ids"], metadata=json.loads(str(z["metadata"])),
                     max_overlap=0.2)
     return pk, json.loads(str(z["measured"]))
@@ -260,7 +264,7 @@ def markdown(summary, out) -> str:
         st = np.array(m["stress"]) / 1e3
         proto = ("similarity" if m.get("similarity") else "no similarity (soft)") + (
             f", frictionless compression (phi {m['phi_compress']:.4f} before friction)" if m.get("friction_compress") == 0.0
-            else "")
+            else "") + (", triclinic (shear held at 0)" if any(m.get("tilt", ())) else ", orthogonal (shear not held)")
         lines.append(f"| {n} | {m['grains']} | {m['seed']} | {m['sizes']} | {proto} | {m['settled']} | {m['phi']:.4f} | "
                      f"{st[0]:.1f}, {st[1]:.1f}, {st[2]:.1f} | {st[3]:.1f}, {st[4]:.1f}, {st[5]:.1f} | "
                      f"{m['wall_seconds']:.0f} |")
@@ -293,7 +297,7 @@ def plot(summary, path, overwrite):
         sel = [s for s in summary if s["group"] == "base" and s["factor"] == "paper" and s["T_C"] == T_C]
         ax.errorbar([s["p_He_Pa"] for s in sel], [s["keff_mean"] for s in sel], yerr=[s["keff_sd"] for s in sel],
                     fmt="o-", color=c, capsize=2, label=f"netheat, 3 cells, {T_C:.0f} C (mean +- SD)")
-        for grp, mk in (("dense", "D"), ("volume", "v"), ("soft", "x")):
+        for grp, mk in (("dense", "D"), ("volume", "v"), ("soft", "x"), ("tilted", "^")):
             g = [s for s in summary if s["group"] == grp and s["factor"] == "paper" and s["T_C"] == T_C]
             if g:
                 ax.plot([s["p_He_Pa"] for s in g], [s["keff_mean"] for s in g], mk, color=c, mfc="none", ms=5,

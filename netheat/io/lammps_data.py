@@ -1,7 +1,8 @@
 """LAMMPS data files with ``atom_style sphere`` (``id type diameter density x y z [ix iy iz]``).
 
-A data file holds no boundary flags; they come from the JSON sidecar if present (else non-periodic), or
-from the ``periodic`` argument.
+A data file holds no boundary flags; they come from the JSON sidecar if present (else non-periodic, or fully
+periodic for a tilted cell: netheat takes a restricted-triclinic ``xy xz yz`` box only periodic on all three
+axes), or from the ``periodic`` argument.
 """
 
 from __future__ import annotations
@@ -34,7 +35,8 @@ def read_data(path, periodic=None, max_overlap=None, sidecar: bool = True) -> Pa
     ----------
     path : str or Path
     periodic : (3,) bools, optional
-        Boundary flags (a data file does not store them). Default: the sidecar's, else non-periodic.
+        Boundary flags (a data file does not store them). Default: the sidecar's, else non-periodic (fully
+        periodic for a tilted ``xy xz yz`` box).
     max_overlap : float, optional
         Overlap bound passed to :class:`~netheat.Packing`.
     sidecar : bool
@@ -43,7 +45,8 @@ def read_data(path, periodic=None, max_overlap=None, sidecar: bool = True) -> Pa
     Raises
     ------
     InputError
-        With the file and line: a malformed header or box, a triclinic box, another atom style, a value that
+        With the file and line: a malformed header or box, a general triclinic box (avec/bvec/cvec), a tilt
+        beyond half a box length or on a cell that is not fully periodic, another atom style, a value that
         is not a number, an id or type that is not a positive integer, a row count other than the header's,
         grains that fail :class:`~netheat.Packing` validation, or a sidecar of another version of the file.
 
@@ -59,15 +62,24 @@ def read_data(path, periodic=None, max_overlap=None, sidecar: bool = True) -> Pa
     lines = text.split("\n")
     n = None
     bounds = {}
+    tilt = ((0.0, 0.0, 0.0), None)
     start = None
     style = None
     for k, full in enumerate(lines[1:], start=1):
         ln = full.split("#", 1)[0].strip()
         if not ln:
             continue
-        if re.search(r"\bxy\s+xz\s+yz\b", ln) or re.search(r"\b[abc]vec\b", ln):
-            raise InputError("triclinic boxes are not supported; netheat needs an orthogonal box", field="xy xz yz",
-                             value=ln[:80], path=path, line=k + 1)
+        if re.search(r"\b[abc]vec\b", ln) or re.search(r"\babc\s+origin\b", ln):
+            raise InputError("general triclinic boxes are not supported; netheat reads orthogonal and restricted "
+                             "triclinic (xy xz yz) boxes", field="avec bvec cvec", value=ln[:80], path=path,
+                             line=k + 1)
+        m = re.fullmatch(r"(\S+)\s+(\S+)\s+(\S+)\s+xy\s+xz\s+yz", ln)
+        if m:
+            if not all(_FLOAT.match(t) for t in m.groups()):
+                raise InputError(f"tilt factors must be three numbers, got {ln[:80]!r}", field="xy xz yz",
+                                 value=ln[:80], path=path, line=k + 1)
+            tilt = (tuple(float(t) for t in m.groups()), k + 1)
+            continue
         m = re.fullmatch(r"(\S+)\s+atoms", ln)
         if m:
             if not _INT.match(m.group(1)) or int(m.group(1)) < 1:
@@ -108,13 +120,17 @@ def read_data(path, periodic=None, max_overlap=None, sidecar: bool = True) -> Pa
                          rows_are="atoms")
     side = (read_sidecar(path, data=raw) if sidecar else None) or {}
     if periodic is None:
-        periodic = side.get("periodic") or (False, False, False)
+        # A data file holds no boundary flags: non-periodic unless the sidecar says otherwise, and a tilted
+        # cell (which netheat takes only fully periodic) periodic on all three axes.
+        periodic = side.get("periodic") or ((True, True, True) if any(tilt[0]) else (False, False, False))
     lo = np.array([bounds[a][0] for a in range(3)])
     hi = np.array([bounds[a][1] for a in range(3)])
     try:
-        box = Box(lo, hi, periodic)
+        box = Box(lo, hi, periodic, tilt[0])
     except InputError as exc:
-        raise InputError(exc.message, field="xlo xhi", value=exc.value, path=path, line=bounds[0][2]) from None
+        tilted = exc.field in ("xy", "xz", "yz", "xy xz yz")
+        raise InputError(exc.message, field=exc.field if tilted else "xlo xhi", value=exc.value, path=path,
+                         line=tilt[1] if tilted else bounds[0][2]) from None
     meta = dict(side.get("metadata", {}))
     dens = np.unique(table["density"])
     meta.setdefault("density", float(dens[0]) if dens.size == 1 else dens.tolist())
@@ -153,6 +169,8 @@ def write_data(packing, path, density=None, overwrite: bool = False):
     buf.write(f"{packing.n_grains} atoms\n{int(packing.types.max())} atom types\n\n")
     for a, ax in enumerate("xyz"):
         buf.write(f"{b.lo[a]:.17g} {b.hi[a]:.17g} {ax}lo {ax}hi\n")
+    if b.triclinic:
+        buf.write(" ".join(f"{t:.17g}" for t in b.tilt) + " xy xz yz\n")
     buf.write("\nAtoms # sphere\n\n")
     data = np.column_stack([packing.ids, packing.types, 2.0 * packing.radii,
                             np.full(packing.n_grains, float(density)), packing.positions])

@@ -128,30 +128,41 @@ def _parse_frame(text: str, frame: dict, path, fno: int):
     n = _header_int(text, frame["NUMBER OF ATOMS"], path, fno, 1)
     bb = frame["BOX BOUNDS"]
     flags = bb.args
-    if any(f in ("xy", "xz", "yz", "abc", "origin") for f in flags):
-        raise InputError(f"frame {fno}: triclinic boxes are not supported (BOX BOUNDS {' '.join(flags)}); "
-                         "netheat needs an orthogonal box", field="BOX BOUNDS", value=" ".join(flags), path=path,
-                         line=bb.line)
+    if any(f in ("abc", "origin") for f in flags):
+        raise InputError(f"frame {fno}: general triclinic boxes are not supported (BOX BOUNDS {' '.join(flags)}); "
+                         "netheat reads orthogonal and restricted triclinic (xy xz yz) boxes", field="BOX BOUNDS",
+                         value=" ".join(flags), path=path, line=bb.line)
+    tilted = tuple(flags[:3]) == ("xy", "xz", "yz")
+    if tilted:
+        flags = flags[3:]
     if len(flags) != 3 or any(f not in _BOUNDARY_FLAGS for f in flags):
         raise InputError(f"frame {fno}: BOX BOUNDS needs three LAMMPS boundary flags (pp, ff, fs, fm, ss, sm, "
                          f"...), got {' '.join(flags)!r}", field="BOX BOUNDS", value=" ".join(flags), path=path,
                          line=bb.line)
     bounds = np.zeros((3, 2))
+    tilt = np.zeros(3)
     for a, (line, ln) in enumerate(_content(text, bb, 3, path, fno)):
         toks = ln.split()
-        if len(toks) != 2 or not all(_FLOAT.match(t) for t in toks):
-            raise InputError(f"frame {fno}: BOX BOUNDS line for {'xyz'[a]} must be two numbers 'lo hi', got "
-                             f"{ln[:80]!r}", field="BOX BOUNDS", value=ln[:80], path=path, line=line)
-        bounds[a] = [float(t) for t in toks]
-        if not (np.all(np.isfinite(bounds[a])) and bounds[a, 1] > bounds[a, 0]):
+        if len(toks) != 2 + tilted or not all(_FLOAT.match(t) for t in toks):
+            form = "'lo_bound hi_bound tilt'" if tilted else "'lo hi'"
+            raise InputError(f"frame {fno}: BOX BOUNDS line for {'xyz'[a]} must be {2 + tilted} numbers {form}, "
+                             f"got {ln[:80]!r}", field="BOX BOUNDS", value=ln[:80], path=path, line=line)
+        bounds[a] = [float(t) for t in toks[:2]]
+        if tilted:
+            tilt[a] = float(toks[2])
+        if not (np.all(np.isfinite(bounds[a])) and bounds[a, 1] > bounds[a, 0] and np.isfinite(tilt[a])):
             raise InputError(f"frame {fno}: BOX BOUNDS for {'xyz'[a]} must be finite with lo < hi, got {ln[:80]!r}",
                              field="BOX BOUNDS", value=ln[:80], path=path, line=line)
+    if tilted:  # LAMMPS writes the bounding box of the tilted cell: x_bound = x + min/max(0, xy, xz, xy + xz) ...
+        xy, xz, yz = tilt
+        bounds[0] -= [min(0.0, xy, xz, xy + xz), max(0.0, xy, xz, xy + xz)]
+        bounds[1] -= [min(0.0, yz), max(0.0, yz)]
     periodic = tuple(f == "pp" for f in flags)
     at = frame["ATOMS"]
     table = parse_table(text[at.start:at.end].split("\n"), at.args, path=path, first_line=at.line + 1,
                         where=f"frame {fno} (step {step}), ITEM: ATOMS {' '.join(at.args)}", expected_rows=n,
                         rows_are="atoms")
-    return step, bounds, periodic, at, table
+    return step, bounds, periodic, at, table, tuple(tilt)
 
 
 def _column(table, names, path, what, at: _Item, required=True):
@@ -223,21 +234,31 @@ def read_dump(path, frame: int = -1, max_overlap=None, sidecar: bool = True) -> 
         last = min(it.line for it in frames[-1].values())
         raise InputError(f"frame {frame} does not exist; the file has {nf} frame(s), the last starting here",
                          field="frame", value=int(frame), path=path, line=last)
-    step, bounds, periodic, at, table = _parse_frame(text, frames[k], path, k)
+    step, bounds, periodic, at, table, tilt = _parse_frame(text, frames[k], path, k)
     _, ids = _column(table, ["id"], path, "id", at)
     _, types = _column(table, ["type"], path, "type", at, required=False)
     lo, hi = bounds[:, 0], bounds[:, 1]
     pos = np.empty((ids.shape[0], 3))
+    scaled = np.zeros(3, bool)
     for a, ax in enumerate("xyz"):
         nm, v = _column(table, [ax, ax + "u", ax + "s", ax + "su"], path, ax, at)
-        pos[:, a] = lo[a] + v * (hi[a] - lo[a]) if nm.endswith("s") or nm.endswith("su") else v
+        scaled[a] = nm.endswith("s") or nm.endswith("su")
+        pos[:, a] = v
     nm, r = _column(table, ["radius", "diameter"], path, "radius", at)
     radii = r / 2.0 if nm == "diameter" else r
     try:
-        box = Box(lo, hi, periodic)
+        box = Box(lo, hi, periodic, tilt)
     except InputError as exc:
         raise InputError(f"frame {k}: {exc.message}", field="BOX BOUNDS", value=exc.value, path=path,
                          line=frames[k]["BOX BOUNDS"].line) from None
+    if box.triclinic and scaled.any():
+        if not scaled.all():
+            raise InputError(f"frame {k}: a tilted box needs all three coordinates scaled or none (columns "
+                             f"{' '.join(at.args)})", field="ATOMS", value=" ".join(at.args), path=path, line=at.line)
+        pos = box.cartesian(pos)  # scaled coordinates are fractional: x = lo + H s
+    else:
+        for a in np.flatnonzero(scaled):
+            pos[:, a] = lo[a] + pos[:, a] * (hi[a] - lo[a])
     side = (read_sidecar(path, data=raw) if sidecar else None) or {}
     if side.get("periodic") is not None and tuple(side["periodic"]) != periodic:
         raise InputError(f"the sidecar's periodic flags {side['periodic']} disagree with BOX BOUNDS "
@@ -259,6 +280,8 @@ def format_dump(packing, timestep: int = 0, extra: dict | None = None) -> str:
     """The text of a one-frame LAMMPS dump of ``packing`` (%.17g, lossless), with optional extra columns."""
     b = packing.box
     flags = " ".join("pp" if p else "ff" for p in b.periodic)
+    if b.triclinic:
+        flags = "xy xz yz " + flags
     cols = ["id", "type", "x", "y", "z", "radius"]
     arrays = [packing.ids, packing.types, *packing.positions.T, packing.radii]
     fmts = ["%d", "%d", "%.17g", "%.17g", "%.17g", "%.17g"]
@@ -273,8 +296,14 @@ def format_dump(packing, timestep: int = 0, extra: dict | None = None) -> str:
     buf = io.StringIO()
     buf.write(f"ITEM: TIMESTEP\n{int(timestep)}\nITEM: NUMBER OF ATOMS\n{packing.n_grains}\n")
     buf.write(f"ITEM: BOX BOUNDS {flags}\n")
-    for a in range(3):
-        buf.write(f"{b.lo[a]:.17g} {b.hi[a]:.17g}\n")
+    if b.triclinic:  # LAMMPS's form: the tilted cell's bounding box, then the tilt factor, per line
+        xy, xz, yz = b.tilt
+        ext = [(min(0.0, xy, xz, xy + xz), max(0.0, xy, xz, xy + xz)), (min(0.0, yz), max(0.0, yz)), (0.0, 0.0)]
+        for a in range(3):
+            buf.write(f"{b.lo[a] + ext[a][0]:.17g} {b.hi[a] + ext[a][1]:.17g} {b.tilt[a]:.17g}\n")
+    else:
+        for a in range(3):
+            buf.write(f"{b.lo[a]:.17g} {b.hi[a]:.17g}\n")
     buf.write("ITEM: ATOMS " + " ".join(cols) + "\n")
     data = np.column_stack([np.asarray(a, dtype=np.float64) for a in arrays])
     np.savetxt(buf, data, fmt=fmts)

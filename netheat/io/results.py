@@ -67,8 +67,7 @@ def format_extxyz(packing, columns: dict, comment: str = "netheat per-grain resu
     """
     cols = _check_columns(packing, columns)
     b = packing.box
-    L = b.lengths
-    lattice = " ".join(f"{v:.17g}" for v in np.diag(L).reshape(-1))
+    lattice = " ".join(f"{v:.17g}" for v in b.matrix.T.reshape(-1))  # the edge vectors a, b, c
     props = ["species:S:1", "pos:R:3", "id:I:1", "radius:R:1"] + [f"{k}:{_kind(a)}:1" for k, a in cols.items()]
     pbc = " ".join("T" if p else "F" for p in b.periodic)
     origin = " ".join(f"{v:.17g}" for v in b.lo)

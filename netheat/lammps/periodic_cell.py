@@ -3,11 +3,11 @@
 netheat places the grains without overlap in a dilute periodic cube (``gallery._relax``), and LAMMPS
 (``lammps_inputs/compress_periodic.in``) strains the box axis by axis with ``fix deform``, chunk by chunk, from
 the measured virial stress tensor (a Hertz-step servo with adaptive gains, :func:`compress_periodic`), until each
-diagonal stress holds within ``pressure_tol`` of the target and the kinetic energy has decayed. The modulus is
-softened for speed and, by default, the stress is scaled with it (force similarity), so that the overlaps are
-those of the real modulus at the real stress; the packing records ``E_contact`` so that netheat's thermal side
-takes its contact radii as they are. An orthogonal box cannot hold shear stress at zero: the cell's shear
-components are measured and reported (``measured['stress']``), not controlled.
+diagonal stress holds within ``pressure_tol`` of the target, each shear stress within ``pressure_tol`` of zero
+(the cell is triclinic and its tilt factors follow the shear stresses), and the kinetic energy has decayed. The
+modulus is softened for speed and, by default, the stress is scaled with it (force similarity), so that the
+overlaps are those of the real modulus at the real stress; the packing records ``E_contact`` so that netheat's
+thermal side takes its contact radii as they are.
 """
 
 from __future__ import annotations
@@ -53,7 +53,7 @@ def compress_periodic(diameters, solid: Solid, pressure: float = 1e5, modulus: f
                       pressure_tol: float = 0.01, max_strain_rate: float | None = None, max_time: float = 2.0,
                       chunk: int = 1000, workdir=None, progress: bool = False,
                       similarity: bool = True, ke_tol: float = 1e-4, gain: float = SERVO_GAIN,
-                      friction_compress: float | None = None) -> tuple[Packing, dict]:
+                      friction_compress: float | None = None, shear: bool = True) -> tuple[Packing, dict]:
     """Make a fully periodic packing of grains with the given diameters at an isotropic stress ``pressure`` [Pa].
 
     The cell starts dilute and is pressed by LAMMPS (``lammps_inputs/compress_periodic.in``; ``fix deform`` on
@@ -63,8 +63,12 @@ def compress_periodic(diameters, solid: Solid, pressure: float = 1e5, modulus: f
     each axis' strain from the stress error: delta(sigma) = d (C sigma / E*)^(2/3) (:func:`hertz_overlap`) is the
     mean overlap under stress sigma, and the axis is strained by ``gain`` x (delta(sigma_aa) - delta(target)) / d.
     The step is thus the size of the overlaps themselves, which is what a barely jammed cell needs (its stress
-    changes by orders of magnitude over strains of 1e-4). Done when every diagonal stress is within
-    ``pressure_tol`` of the target and E_kin / (N target d^3) < ``ke_tol``, for three chunks in a row.
+    changes by orders of magnitude over strains of 1e-4). The shear stresses drive the tilt factors the same
+    way: an engineering shear strain of ``gain`` x (2/3) (delta(target) / d) x sigma_ab / target, the Hertz
+    step's linearisation (the cell is triclinic from the start; without it a finite cell keeps shear stresses
+    of 0.1-4 % of the pressure at 2000 grains). Done when every diagonal stress is within ``pressure_tol`` of
+    the target, every shear stress within ``pressure_tol`` x target of zero, and E_kin / (N target d^3) <
+    ``ke_tol``, for three chunks in a row.
 
     Parameters
     ----------
@@ -92,11 +96,15 @@ def compress_periodic(diameters, solid: Solid, pressure: float = 1e5, modulus: f
         Sliding friction during the compression; the cell is settled at the target with it, then ``friction``
         is restored and the servo settles it again (a protocol for denser cells: frictionless compression gives
         random close packing, phi ~ 0.64, as vibration-filled beds reach). Default: ``friction`` throughout.
+    shear : bool
+        Hold the shear stresses at zero with a tiltable (triclinic) cell (default). ``False``: an orthogonal
+        cell whose shear stresses are measured, not controlled.
 
     Returns
     -------
     packing : Packing (all axes periodic; metadata with E_sim, nu_sim, pressure, phi, the stress tensor ...)
-    measured : dict (pressure, stress tensor [real Pa], phi, kinetic-energy ratio, steps, seconds, settled)
+    measured : dict (pressure, stress tensor xx yy zz xy xz yz [real Pa], phi, kinetic-energy ratio, steps,
+        seconds, settled, tilt)
     """
     d = np.asarray(diameters, dtype=np.float64)
     if d.ndim != 1 or d.size < 8 or np.any(~np.isfinite(d)) or np.any(d <= 0):
@@ -130,7 +138,7 @@ def compress_periodic(diameters, solid: Solid, pressure: float = 1e5, modulus: f
     rate_max = float((0.02 * d_mean / L0) / (1000 * dt) if max_strain_rate is None else max_strain_rate)
     mu_c = friction if friction_compress is None else float(friction_compress)
     var = {"data": str(data), "E": E_sim, "nu": solid.nu, "e_rest": restitution, "mu": mu_c, "dt": dt,
-           "skin": 0.1 * d_mean, "gamma": gamma}
+           "skin": 0.1 * d_mean, "gamma": gamma, "triclinic": int(bool(shear))}
     half = max(2, int(chunk) // 2)
     quarter = max(1, half // 2)
     samples = 5
@@ -140,13 +148,19 @@ def compress_periodic(diameters, solid: Solid, pressure: float = 1e5, modulus: f
 
     def settle(lmp):
         """Servo chunks until the cell holds the target (or the time runs out); True if it settled."""
-        gains = np.full(3, float(gain))
+        n_ctl = 6 if shear else 3
+        gains = np.full(n_ctl, float(gain))
         err_prev = None
         state["held"] = 0
-        rates = np.full(3, -rate_max) if not state["loaded"] else np.zeros(3)
+        rates = np.zeros(n_ctl)
+        if not state["loaded"]:
+            rates[:3] = -rate_max
         while state["steps"] * dt < max_time:
+            # trate: d ln L / dt per axis; erate: d(tilt) / dt over the perpendicular length (engineering shear
+            # strain rate); flip no: a tilt beyond half the box is an error, not a remapped cell.
             lmp.command("fix squeeze all deform 1 " + " ".join(f"{a} trate {float(q)!r}" for a, q in zip("xyz", rates))
-                        + " remap x")
+                        + "".join(f" {a} erate {float(q)!r}" for a, q in zip(("xy", "xz", "yz"), rates[3:]))
+                        + " remap x" + (" flip no" if shear else ""))
             lmp.run(half)
             lmp.command("unfix squeeze")
             lmp.run(half - quarter)
@@ -160,6 +174,8 @@ def compress_periodic(diameters, solid: Solid, pressure: float = 1e5, modulus: f
             state["steps"] += 2 * half
             diag = sig[:3]
             err = (diag - target) / target
+            if shear:
+                err = np.concatenate([err, sig[3:] / target])
             ek_ratio = ekin / (d.size * target * d_mean ** 3)
             history.append((state["steps"], *sig.tolist(), ek_ratio))
             if not state["loaded"] and np.all(diag > 1e-3 * target):
@@ -177,10 +193,16 @@ def compress_periodic(diameters, solid: Solid, pressure: float = 1e5, modulus: f
                 # Hertz step: strain each axis by its gain times its overlap error (expansion if over target).
                 # (clipped to +-50 % before the log: a grown gain times a deep target overlap, as in a soft cell
                 # pressed without similarity, could ask for more than the whole length; the rate cap binds anyway)
-                strain = np.clip(gains * (hertz_overlap(diag, E_star, d_mean) - delta_target) / d_mean, -0.5, 0.5)
+                strain = np.clip(gains[:3] * (hertz_overlap(diag, E_star, d_mean) - delta_target) / d_mean, -0.5, 0.5)
                 rates = np.clip(np.log1p(strain) / (half * dt), -rate_max, rate_max)
+                if shear:
+                    # Virial P_ab = -sigma_ab: a positive P_xy asks for a larger tilt xy, as a positive P_xx - target
+                    # asks for a longer x (tests/test_lammps_similarity.py checks that the shear settles).
+                    gamma_s = np.clip(gains[3:] * (2.0 / 3.0) * (delta_target / d_mean) * err[3:], -0.05, 0.05)
+                    rates = np.concatenate([rates, np.clip(gamma_s / (half * dt), -rate_max, rate_max)])
             else:
-                rates = np.full(3, -rate_max)
+                rates = np.zeros(n_ctl)
+                rates[:3] = -rate_max
             if np.all(np.abs(err) < pressure_tol) and ek_ratio < ke_tol:
                 state["held"] += 1
                 if state["held"] >= 3:
@@ -189,7 +211,8 @@ def compress_periodic(diameters, solid: Solid, pressure: float = 1e5, modulus: f
                 state["held"] = 0
             if progress:
                 print(f"step {state['steps']}: sigma_aa/target - 1 = {err[0]:+.2%} {err[1]:+.2%} {err[2]:+.2%}, "
-                      f"E_kin ratio {ek_ratio:.2e}", flush=True)
+                      + (f"sigma_ab/target = {err[3]:+.2%} {err[4]:+.2%} {err[5]:+.2%}, " if shear else "")
+                      + f"E_kin ratio {ek_ratio:.2e}", flush=True)
         return False
 
     with Lammps(work / "log.lammps", variables=var) as lmp:
@@ -212,8 +235,13 @@ def compress_periodic(diameters, solid: Solid, pressure: float = 1e5, modulus: f
         lmp.command("variable zh equal zhi")
         lo = np.array([lmp.variable(v) for v in ("xl", "yl", "zl")])
         hi = np.array([lmp.variable(v) for v in ("xh", "yh", "zh")])
+        tilt = (0.0, 0.0, 0.0)
+        if shear:
+            for v in ("xy", "xz", "yz"):
+                lmp.command(f"variable t{v} equal {v}")
+            tilt = tuple(float(lmp.variable("t" + v)) for v in ("xy", "xz", "yz"))
     seconds = time.perf_counter() - t0
-    box = Box(lo, hi, (True, True, True))
+    box = Box(lo, hi, (True, True, True), tilt)
     phi = float(np.sum(np.pi / 6 * d ** 3) / np.prod(hi - lo))
     steps = state["steps"]
     last = np.array(history[-1][1:7]) / s  # real-stress tensor xx yy zz xy xz yz [Pa]
@@ -223,7 +251,7 @@ def compress_periodic(diameters, solid: Solid, pressure: float = 1e5, modulus: f
             "E_sim": E_sim, "nu_sim": solid.nu, "E_real": solid.E, "nu_real": solid.nu,
             "contact_radius_scale": scale, "dt": dt, "seed": seed, "phi": phi, "settled": settled,
             "friction": friction, "friction_compress": mu_c, "phi_compress": phi_compress,
-            "restitution": restitution, "solid": solid.to_dict(), "steps": steps}
+            "restitution": restitution, "solid": solid.to_dict(), "steps": steps, "shear_control": bool(shear)}
     if similarity:
         meta.update({"E_contact": solid.E, "nu_contact": solid.nu, "contact_radius_scale": 1.0})
     pk = Packing(g.positions, g.radii, box=box, ids=g.ids, metadata=meta, max_overlap=0.2)
@@ -232,5 +260,7 @@ def compress_periodic(diameters, solid: Solid, pressure: float = 1e5, modulus: f
                 "stress_errors": ((last[:3] - pressure) / pressure).tolist(), "phi": phi, "steps": steps,
                 "seconds": seconds, "settled": settled, "L": (hi - lo).tolist(), "kinetic_ratio": history[-1][7],
                 "similarity": bool(similarity), "force_scale": s, "chunks": len(history),
-                "friction_compress": mu_c, "phi_compress": phi_compress, "steps_compress": steps_compress}
+                "friction_compress": mu_c, "phi_compress": phi_compress, "steps_compress": steps_compress,
+                "shear_errors": (last[3:] / pressure).tolist(), "tilt": list(tilt),
+                "tilt_strain": [tilt[0] / (hi - lo)[1], tilt[1] / (hi - lo)[2], tilt[2] / (hi - lo)[2]]}
     return pk, measured

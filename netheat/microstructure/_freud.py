@@ -25,16 +25,31 @@ class FreudFrame:
     origin: np.ndarray
     scale: float
     lengths: np.ndarray  # freud box lengths in scaled units
+    tilt: tuple = (0.0, 0.0, 0.0)  # freud's dimensionless tilt factors xy / Ly, xz / Lz, yz / Lz
+
+    @property
+    def params(self) -> list:
+        """Lx, Ly, Lz, xy, xz, yz: the arguments of ``freud.box.Box`` (and of ``tessellate``)."""
+        return [float(v) for v in self.lengths] + [float(t) for t in self.tilt]
 
     def to_freud(self, x) -> np.ndarray:
         u = (np.asarray(x, dtype=np.float64) - self.origin) / self.scale
-        # Wrap periodic axes into [-L/2, L/2) in float64, before rounding to float32.
+        # Wrap periodic axes into [-L/2, L/2) in float64, before rounding to float32 (a tilted cell: its
+        # fractional coordinates into [-1/2, 1/2)).
+        if any(self.tilt):
+            Lx, Ly, Lz = self.lengths
+            xy, xz, yz = self.tilt[0] * Ly, self.tilt[1] * Lz, self.tilt[2] * Lz
+            for a, col in ((2, (xz, yz, Lz)), (1, (xy, Ly, 0.0)), (0, (Lx, 0.0, 0.0))):
+                k = np.round(u[:, a] / col[a])
+                for b in range(a + 1):
+                    u[:, b] -= k * col[b]
+            return u.astype(np.float32)
         u -= self.lengths * np.round(u / self.lengths)
         return u.astype(np.float32)
 
     def box(self):
         freud = import_freud()
-        return freud.box.Box(*[float(v) for v in self.lengths])
+        return freud.box.Box(*self.params)
 
 
 def freud_frame(packing: Packing, bounds: Bounds, pad) -> FreudFrame:
@@ -54,4 +69,9 @@ def freud_frame(packing: Packing, bounds: Bounds, pad) -> FreudFrame:
         else:
             origin[a] = 0.5 * (bounds.lo[a] + bounds.hi[a])
             length[a] = bounds.hi[a] - bounds.lo[a] + 2.0 * pad[a]
+    box = packing.box
+    if box.triclinic:  # fully periodic: centred on the cell's centre, lo + H (1/2, 1/2, 1/2)
+        xy, xz, yz = box.tilt
+        origin = box.lo + 0.5 * (box.lengths + np.array([xy + xz, yz, 0.0]))
+        return FreudFrame(origin, scale, length / scale, (xy / length[1], xz / length[2], yz / length[2]))
     return FreudFrame(origin, scale, length / scale)

@@ -40,7 +40,8 @@ def import_freud():
 
 
 def tessellate(lengths, pts, n_own: int, n_real: int):
-    """freud's Voronoi of ``pts`` (float32, freud units) in the periodic box ``lengths``.
+    """freud's Voronoi of ``pts`` (float32, freud units) in the periodic box ``lengths`` (Lx, Ly, Lz, and
+    optionally freud's tilt factors xy, xz, yz).
 
     Returns the cell volumes [freud units^3] of the first ``n_own`` points, and whether each of those cells has
     a face larger than ``MIN_FACE_AREA`` on a point from index ``n_real`` on (a mirror image).

@@ -37,6 +37,9 @@ def _bond_vectors(packing: Packing, idx, chunk: int = 1 << 13) -> np.ndarray:
     for s in range(0, len(idx), chunk):
         v = vec[s:s + chunk]
         np.subtract(x[idx[s:s + chunk]], x[s:s + chunk, None, :], out=v)
+        if packing.box.triclinic:
+            packing.minimum_image(v, inplace=True)
+            continue
         for a in per:
             L = packing.box.lengths[a]
             v[..., a] -= L * np.round(v[..., a] / L)
@@ -67,6 +70,10 @@ def nearest_neighbors(packing: Packing, k: int = N_NEIGHBORS):
     if n <= k:
         raise InputError(f"S6 needs more than {k} grains (the {k} nearest neighbours of each), got {n}",
                          field="positions", value=n, path=packing.source)
+    if packing.box.triclinic:
+        idx, dist, vec = _knn_tilted(packing, k)
+        _check_reach(packing, dist, k)
+        return idx, dist, vec
     tree, x = _knn_tree(packing)
     dist, idx = tree.query(x, k=k + 1, workers=-1)
     if not np.all(np.isfinite(dist)):
@@ -82,12 +89,42 @@ def nearest_neighbors(packing: Packing, k: int = N_NEIGHBORS):
         idx = idx[keep].reshape(n, k).astype(np.int64)
         dist = dist[keep].reshape(n, k)
     vec = _bond_vectors(packing, idx)
+    _check_reach(packing, dist, k)
+    return idx, dist, vec
+
+
+def _check_reach(packing: Packing, dist, k: int):
+    """The k-th neighbour must lie nearer than half the period on every periodic axis (a unique image)."""
+    widths = packing.box.widths
     for a in np.flatnonzero(packing.box.periodic):
-        half = 0.5 * packing.box.lengths[a]
+        half = 0.5 * widths[a]
         if dist[:, -1].max() >= half:
             i = int(np.argmax(dist[:, -1]))
             raise InputError(
-                f"the periodic box is too short on {'xyz'[a]} ({packing.box.lengths[a]:.6g} m) for the {k} "
+                f"the periodic box is too short on {'xyz'[a]} ({widths[a]:.6g} m between faces) for the {k} "
                 f"nearest neighbours of grain {packing.ids[i]} (reach {dist[i, -1]:.6g} m >= half the period)",
-                field="box", ids=[packing.ids[i]], value=float(packing.box.lengths[a]), path=packing.source)
+                field="box", ids=[packing.ids[i]], value=float(widths[a]), path=packing.source)
+
+
+def _knn_tilted(packing: Packing, k: int):
+    """k nearest neighbours in a tilted periodic cell: candidates from the tree in fractional-times-length
+    coordinates (``Packing._tree``), ranked by their true minimum-image distance. A grain outside the m
+    candidates lies at least (the m-th tree distance) / ``_tilt_reach`` away, so m grows until that bound
+    clears the k-th true distance of every grain: the result is exact."""
+    n = packing.n_grains
+    tree = packing._tree
+    reach = packing._tilt_reach()
+    m = k + 1
+    while True:
+        m = min(2 * m + 8, n)
+        du, cand = tree.query(tree.data, k=m, workers=-1)
+        vec = _bond_vectors(packing, cand)
+        d = np.sqrt(np.einsum("nmk,nmk->nm", vec, vec))
+        d[cand == np.arange(n)[:, None]] = np.inf  # the grain itself
+        order = np.argsort(d, axis=1, kind="stable")[:, :k]
+        dist = np.take_along_axis(d, order, axis=1)
+        if m == n or np.all(dist[:, -1] <= du[:, -1] / reach):
+            break
+    idx = np.take_along_axis(cand, order, axis=1).astype(np.int64)
+    vec = np.take_along_axis(vec, order[..., None], axis=1)
     return idx, dist, vec

@@ -174,7 +174,7 @@ def voronoi_start(packing: Packing, bounds: Bounds | None = None, mirror_depth: 
     pieces = -(-len(pts) // (k * SLAB_MAX_POINTS))
     slabs = _slabs(pts, n, frame.lengths, padded, max(depth, MIRROR_DEPTH * dmax) / frame.scale, k, pieces)
     if slabs is None:
-        job._done.append((np.arange(n), tessellate(frame.lengths, pts, n, n)))
+        job._done.append((np.arange(n), tessellate(frame.params, pts, n, n)))
     else:
         for share in slabs:
             job._running.append(_SlabProcess(share))
