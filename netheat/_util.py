@@ -77,6 +77,26 @@ def choice(name: str, value, choices):
     return value
 
 
+#: Environment variables in which MPI launchers give a process its rank: MPICH/Hydra (the mpich wheel's
+#: mpiexec), Open MPI, PMIx, Slurm's srun.
+RANK_VARIABLES = ("PMI_RANK", "OMPI_COMM_WORLD_RANK", "PMIX_RANK", "SLURM_PROCID")
+
+
+def mpi_rank() -> int:
+    """This process's MPI rank as its launcher set it (0 outside MPI), without initialising MPI.
+
+    Examples
+    --------
+    >>> mpi_rank() >= 0
+    True
+    """
+    for name in RANK_VARIABLES:
+        v = os.environ.get(name)
+        if v is not None and v.strip().isdigit():
+            return int(v)
+    return 0
+
+
 def json_clean(obj):
     """Plain JSON values: numpy scalars and arrays to Python, NaN and inf to None (JSON has neither).
 

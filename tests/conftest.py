@@ -33,7 +33,8 @@ def random_bed():
 # ------------------------------------------------------------------------------- LAMMPS behind a marker
 #: Test files that need a working LAMMPS (the `lammps` wheel with libmpi from `mpich`).
 LAMMPS_TEST_FILES = ("test_lammps.py", "test_lammps_files.py", "test_lammps_heat.py", "test_lammps_similarity.py",
-                     "test_study_smoke.py", "test_freud_after_lammps.py")
+                     "test_study_smoke.py", "test_freud_after_lammps.py",
+                     "test_lammps_mpi.py", "test_lammps_compress_fast.py")
 
 
 def _lammps_starts() -> bool:

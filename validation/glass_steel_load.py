@@ -39,6 +39,7 @@ sys.path.insert(0, str(HERE.parent))
 
 import netheat as nh  # noqa: E402
 from netheat.io import atomic_write_text  # noqa: E402
+from stage_store import restore, store  # noqa: E402  (validation/stage_store.py)
 
 LOADS = [0.03e6, 0.1e6, 0.3e6, 1.0e6, 2.0e6]
 GAS = nh.Gas.air(101325.0, 298.15)
@@ -52,36 +53,12 @@ ZBS_FLAT = {"glass": 0.196, "steel304": 0.479}  # ZBS (phi_flat = 0.0077) at phi
 STORE = HERE / "glass_steel_cells"  # committed: gzipped dumps (and sidecars) of every stage, so a clone resumes
 
 
-def _restore(path: Path):
-    """Bring a stage file back from the committed store into the cache (True if it is there now)."""
-    if path.exists():
-        return True
-    gz = STORE / (path.name + ".gz")
-    if not gz.exists():
-        return False
-    import gzip
-    import shutil
-    for side in (".json", ".measured.json"):
-        if (STORE / (path.name + side)).exists():
-            shutil.copyfile(STORE / (path.name + side), path.with_name(path.name + side))
-    with gzip.open(gz, "rb") as src, open(path, "wb") as dst:
-        shutil.copyfileobj(src, dst)
-    return True
+def _restore(path: Path) -> bool:
+    return restore(path, STORE)
 
 
 def _store(path: Path):
-    import gzip
-    import shutil
-    STORE.mkdir(exist_ok=True)
-    gz = STORE / (path.name + ".gz")
-    if not gz.exists():
-        tmp = gz.with_suffix(".tmp")
-        with open(path, "rb") as src, gzip.open(tmp, "wb", compresslevel=9) as dst:
-            shutil.copyfileobj(src, dst)
-        tmp.replace(gz)
-    for side in (".json", ".measured.json"):
-        if path.with_name(path.name + side).exists():
-            shutil.copyfile(path.with_name(path.name + side), STORE / (path.name + side))
+    store(path, STORE)
 
 
 def run_seed(args):

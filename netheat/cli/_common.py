@@ -9,7 +9,7 @@ import json
 import math
 import sys
 
-from .._util import json_clean
+from .._util import json_clean, mpi_rank
 from ..conductance import CONTACT_MODELS
 from ..materials import GASES, PRESETS, Gas, Solid
 from ..packing import DEFAULT_MAX_OVERLAP
@@ -156,7 +156,10 @@ def physics(args):
 
 
 def print_result(out: dict, text: str, as_json: bool) -> None:
-    """One JSON object (NaN and inf as null) or the human text, on stdout."""
+    """One JSON object (NaN and inf as null) or the human text, on stdout; under ``mpiexec -n K`` (``netheat
+    pack`` on several LAMMPS ranks) only rank 0 prints."""
+    if mpi_rank() != 0:
+        return
     if as_json:
         print(json.dumps(json_clean(out), allow_nan=False))
     else:

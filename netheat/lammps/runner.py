@@ -291,6 +291,15 @@ class Lammps:
         # gather_atoms orders by atom id 1..N (the scripts set atom_modify map array).
         return Gathered(np.arange(1, n + 1, dtype=np.int64), x.reshape(n, 3), v.reshape(n, 3), r, m)
 
+    def barrier(self):
+        """Return on every rank only when all ranks have called it (an MPI_Allreduce inside LAMMPS, through an
+        equal-style ``count(all)``; netheat needs no mpi4py). Rank 0 writes files, and the others must not read
+        them before it has: under ``mpiexec -n 2`` a vibrated bed was read by rank 1 before rank 0 had written
+        it. A no-op cost on one rank."""
+        if self.nprocs > 1:
+            self.command("variable netheat_barrier equal count(all)")
+            self.variable("netheat_barrier")
+
     def log_tail(self, n=25) -> str:
         return _tail(self.log_path, n)
 

@@ -11,7 +11,6 @@ same protocol; files are written by rank 0.
 from __future__ import annotations
 
 import json
-import os
 import shutil
 import tempfile
 import time
@@ -20,6 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .._util import mpi_rank
 from ..errors import InputError, plain
 from ..io import atomic_write_text, read_packing, write_packing
 from ..packing import Packing
@@ -150,7 +150,7 @@ class Session:
         self.progress = progress
         self.t0 = time.perf_counter()
         self.last_ckpt = self.t0
-        self.rank = int(os.environ.get("PMI_RANK", os.environ.get("OMPI_COMM_WORLD_RANK", "0")))
+        self.rank = mpi_rank()
         if self.out is None:
             self.dir = Path(tempfile.mkdtemp(prefix=f"netheat-{stage}-"))
             self.log = self.dir / "log.lammps"
@@ -248,11 +248,12 @@ class Session:
         return tqdm(total=int(total), initial=int(initial), desc=desc, unit="step", unit_scale=True,
                     disable=not self.progress or self.rank != 0, mininterval=1.0, dynamic_ncols=True)
 
-    def settle(self, chunk, min_step, max_step, tol, scale, desc, extra=None, state=None):
+    def settle(self, chunk, min_step, max_step, tol, scale, desc, extra=None, state=None, on_chunk=None):
         """Run chunks until E_kin/scale < tol (and ``extra(thermo)``) after ``min_step``; checkpoint on the way.
 
         ``state(thermo)`` gives what a checkpoint stores besides ``step0`` (the lid height, the phase).
-        Returns (settled, the last thermo output)."""
+        ``on_chunk(thermo)``, if given, is called after every chunk before the test (a protocol may issue LAMMPS
+        commands there, e.g. switch a damping on). Returns (settled, the last thermo output)."""
         lmp = self.lmp
         bar = self.bar(max_step - lmp.step, 0, desc)
         th = lmp.thermo()
@@ -262,6 +263,8 @@ class Session:
                 lmp.run(chunk, pre=not lmp.ran)
                 th = lmp.thermo()
                 bar.update(chunk)
+                if on_chunk is not None:
+                    on_chunk(th)
                 ratio = th["c_ket"] / scale
                 bar.set_postfix_str(f"KE/(Nmgd)={ratio:.1e}", refresh=False)
                 if lmp.step >= min_step and ratio < tol and (extra is None or extra(th)):
@@ -293,9 +296,9 @@ class Session:
         return g, export_packing(g, ids, frame, lid, meta)
 
     def write(self, pk, path, overwrite) -> Path:
-        if self.rank == 0:
-            return write_packing(pk, path, overwrite=overwrite)
-        return Path(path)
+        out = write_packing(pk, path, overwrite=overwrite) if self.rank == 0 else Path(path)
+        self.lmp.barrier()  # no rank goes on (to read the file, say) before rank 0 has written it
+        return out
 
     def finish(self, th, frame: Frame, ids, meta, settled, *, lid=None, force_scale=1.0, measured=None,
                snapshots=()) -> PackResult:

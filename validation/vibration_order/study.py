@@ -13,7 +13,10 @@ For each geometry (Table 2: D30/H75, D40/H60, D50/H25 mm; 5000 SiO2 grains of 2.
    Smoluchowski off, at lambda = 1000 and 10.
 
 Every stage's output is kept in ``--workdir`` and reused, and the LAMMPS stages resume from their checkpoints,
-so an interrupted study continues where it stopped. ``--scale s`` runs a reduced study (s x 5000 grains,
+so an interrupted study continues where it stopped. At full scale every stage file (poured, each vibration
+snapshot, the settled vibrated bed, each pressed sample) is also stored gzipped in ``stages/TAG/`` (committed;
+no checkpoints or logs), and a missing stage file is restored from there first, so a fresh clone resumes at the
+last stored stage. ``--seed`` other than 40 (the first study's) gives tag ``full_sSEED``. ``--scale s`` runs a reduced study (s x 5000 grains,
 s x 1000 periods, cylinders scaled by s^(1/3)); the CI smoke test uses it.
 
 Usage::
@@ -45,6 +48,9 @@ sys.path.insert(0, str(HERE.parents[1]))
 import netheat as nh  # noqa: E402
 from netheat.io import atomic_write_text  # noqa: E402
 
+sys.path.insert(0, str(HERE.parent))
+from stage_store import restore, store  # noqa: E402  (validation/stage_store.py)
+
 GEOMETRIES = {"D30": (30e-3, 75e-3), "D40": (40e-3, 60e-3), "D50": (50e-3, 25e-3)}  # Table 2: D, H [m]
 N_GRAINS, DIAMETER, PERIODS = 5000, 2.3e-3, 1000
 FREQ, AMPL, PRESS = 50.0, 0.46e-3, 1e6
@@ -74,8 +80,11 @@ class StageTimes(dict):
     """Wall times [s] of the LAMMPS stages, kept in ``WORK/stage_times.json`` so that a rerun that reuses a
     stage still reports what it took when it ran (a resumed stage: the time of the call that finished it)."""
 
-    def __init__(self, work: Path, seed: dict | None = None):
+    def __init__(self, work: Path, seed: dict | None = None, store_dir: Path | None = None):
         self.path = work / "stage_times.json"
+        self.copy = None if store_dir is None else Path(store_dir) / "stage_times.json"  # committed with the stages
+        if not self.path.exists() and self.copy is not None and self.copy.exists():
+            self.path.write_text(self.copy.read_text())
         old = json.loads(self.path.read_text()) if self.path.exists() else {}
         lammps = {k: v for k, v in (seed or {}).items() if is_lammps_stage(k)}
         super().__init__({**lammps, **old})
@@ -83,7 +92,11 @@ class StageTimes(dict):
             self._save()
 
     def _save(self):
-        atomic_write_text(self.path, json.dumps(dict(self), indent=1) + "\n", overwrite=True)
+        text = json.dumps(dict(self), indent=1) + "\n"
+        atomic_write_text(self.path, text, overwrite=True)
+        if self.copy is not None:
+            self.copy.parent.mkdir(parents=True, exist_ok=True)
+            atomic_write_text(self.copy, text, overwrite=True)
 
     def __setitem__(self, key, seconds):
         super().__setitem__(key, float(seconds))
@@ -91,9 +104,22 @@ class StageTimes(dict):
 
 
 def make_samples(geom: str, scale: float, work: Path, timings: dict, seed: int,
-                 jobs: int = 1, stages: dict | None = None) -> list[tuple[int, Path]]:
-    """Pour, vibrate with snapshots, compress each: returns [(period, compressed packing path)]."""
+                 jobs: int = 1, stages: dict | None = None, store_dir: Path | None = None,
+                 until: str = "compress") -> list[tuple[int, Path]]:
+    """Pour, vibrate with snapshots, compress each: returns [(period, compressed packing path)]; ``until``
+    'pour' or 'vibrate' stops after that stage (and returns []).
+
+    With ``store_dir``, every stage file (poured, each snapshot, the settled vibrated bed, each pressed sample)
+    is copied there gzipped as soon as it is made, and a missing one is brought back from there before any
+    LAMMPS run (validation/stage_store.py): a fresh clone resumes at the last stored stage."""
     from netheat.lammps import compress, pour, vibrate
+
+    def have(p):
+        return restore(p, store_dir) if store_dir is not None else Path(p).exists()
+
+    def keep(p):
+        if store_dir is not None:
+            store(p, store_dir)
     D, _H = GEOMETRIES[geom]
     n = max(50, int(round(N_GRAINS * scale)))
     periods = max(4, int(round(PERIODS * scale)))
@@ -101,7 +127,7 @@ def make_samples(geom: str, scale: float, work: Path, timings: dict, seed: int,
     poured = work / f"{geom}_poured.dump"
     vib = work / f"{geom}_vibrated.dump"
     ks = snapshot_periods(periods)
-    if not poured.exists():
+    if not have(poured):
         t = time.perf_counter()
         log(f"{geom}: pour {n} grains into R = {R * 1e3:.1f} mm")
         pour(n, DIAMETER, cylinder=R, solid=SOLID, seed=seed, out=poured, resume=Path(str(poured) + ".ckpt").exists(),
@@ -109,9 +135,12 @@ def make_samples(geom: str, scale: float, work: Path, timings: dict, seed: int,
         timings[f"{geom}_pour"] = time.perf_counter() - t
         if stages is not None:
             stages[f"{geom}_pour"] = timings[f"{geom}_pour"]
+    keep(poured)
+    if until == "pour":
+        return []
     from netheat.lammps.vibration import _snapshot_path
     snaps = {k: _snapshot_path(vib, k, periods) for k in ks}
-    if not all(p.exists() for p in snaps.values()) or not vib.exists():
+    if not all([have(p) for p in snaps.values()]) or not have(vib):
         t = time.perf_counter()
         log(f"{geom}: vibrate {periods} periods, snapshots {ks}")
         vibrate(poured, frequency=FREQ, amplitude=AMPL, periods=periods, snapshots=ks, out=vib,
@@ -119,12 +148,17 @@ def make_samples(geom: str, scale: float, work: Path, timings: dict, seed: int,
         timings[f"{geom}_vibrate"] = time.perf_counter() - t
         if stages is not None:
             stages[f"{geom}_vibrate"] = timings[f"{geom}_vibrate"]
+    for p in [vib, *snaps.values()]:
+        keep(p)
+    if until == "vibrate":
+        return []
     todo = [(k, src, work / f"{geom}_c{k:04d}.dump") for k, src in [(0, poured)] + sorted(snaps.items())]
-    pending = [(k, src, dst) for k, src, dst in todo if not dst.exists()]
+    pending = [(k, src, dst) for k, src, dst in todo if not have(dst)]
     if pending:
         log(f"{geom}: compress periods {[k for k, _, _ in pending]} to {PRESS:g} Pa, {jobs} at a time")
 
     def record(k, sec):
+        keep(work / f"{geom}_c{k:04d}.dump")
         timings[f"{geom}_compress_{k}"] = sec
         if stages is not None:
             stages[f"{geom}_compress_{k}"] = sec
@@ -390,6 +424,12 @@ def main(argv=None):
     ap.add_argument("--seed", type=int, default=40)
     ap.add_argument("--overwrite", action="store_true")
     ap.add_argument("--jobs", type=int, default=1, help="compress this many samples at once (one core each)")
+    ap.add_argument("--store", default=None,
+                    help="folder of the committed stage files (default: stages/TAG at full scale, none when scaled)")
+    ap.add_argument("--no-store", action="store_true", help="keep stage files only in --workdir")
+    ap.add_argument("--until", choices=("pour", "vibrate", "compress"), default=None,
+                    help="make (and store) the LAMMPS stages up to this one for every geometry, then stop (no "
+                         "analysis, no outputs)")
     a = ap.parse_args(argv)
     if a.jobs < 1:
         raise SystemExit("--jobs must be >= 1")
@@ -399,11 +439,19 @@ def main(argv=None):
     bad = [g for g in geoms if g not in GEOMETRIES]
     if bad:
         raise SystemExit(f"unknown geometries {bad}; choose from {list(GEOMETRIES)}")
-    tag = a.tag or ("full" if a.scale == 1 else f"scale{a.scale:g}")
+    tag = a.tag or (("full" if a.scale == 1 else f"scale{a.scale:g}") + ("" if a.seed == 40 else f"_s{a.seed}"))
     work = Path(a.workdir) / tag
+    store_dir = None if a.no_store else (Path(a.store) if a.store else (HERE / "stages" / tag if a.scale == 1 else None))
     work.mkdir(parents=True, exist_ok=True)
     out = Path(a.out)
     out.mkdir(parents=True, exist_ok=True)
+    if a.until is not None:  # staged runs: LAMMPS only
+        timings = {}
+        stages = StageTimes(work, store_dir=store_dir)
+        for g in geoms:
+            make_samples(g, a.scale, work, timings, a.seed, a.jobs, stages, store_dir, until=a.until)
+        log(f"made the stages up to {a.until} of {', '.join(geoms)} ({tag}); stage times {dict(stages)}")
+        return {"tag": tag, "until": a.until, "timings_s": timings}
     if not a.overwrite:  # refuse before any work, not after an hour of LAMMPS
         taken = [p for p in out.glob(f"*_{tag}.*") if p.suffix in (".csv", ".png", ".json")]
         if taken:
@@ -412,10 +460,10 @@ def main(argv=None):
     t0 = time.perf_counter()
     timings = {}
     prev = out / f"summary_{tag}.json"
-    stages = StageTimes(work, json.loads(prev.read_text()).get("timings_s") if prev.exists() else None)
+    stages = StageTimes(work, json.loads(prev.read_text()).get("timings_s") if prev.exists() else None, store_dir)
     samples, corr, maps, fill = [], [], {}, []
     for g in geoms:
-        made = make_samples(g, a.scale, work, timings, a.seed, a.jobs, stages)
+        made = make_samples(g, a.scale, work, timings, a.seed, a.jobs, stages, store_dir)
         t = time.perf_counter()
         pks = {}
         for k, path in made:
