@@ -26,12 +26,22 @@ COMPRESS_SOFTENING = 100.0
 COMPRESS_SAFETY = 0.1
 #: Free speed of the compress lid [m/s]; the servo slows it in proportion to the remaining force error.
 LID_SPEED = 0.2
+#: When the optional settling aids start: with the first chunk whose lid force reaches its target, or at once.
+DAMPING_STARTS = ("target", "start")
+#: The cheap settling measured for issue 16 (benchmarks/compress_quench.md): Cundall damping gamma = 0.7 from
+#: the chunk at whose end the lid force first reaches its target, and the force-balance criterion in place of
+#: the kinetic-energy one: ``compress(bed, **FAST_SETTLING)``. Not the default: on the 5000-grain poured bed it
+#: stopped at 1.4e5 steps (against > 5.3e5) with phi_V and keff at 1e5 Pa He within 0.02 %, but keff at 10 Pa
+#: 1.4 % low and S6 0.55 % low, and on 120-grain beds with 12-16 % fewer contacts: the last contacts close
+#: during the long settling that it skips.
+FAST_SETTLING = {"damping": 0.7, "settle_tol": None, "balance_tol": 1e-3}
 
 
 def compress(packing, *, pressure=1e6, out=None, solid=None, modulus=None, overwrite=False, resume=False,
              restitution=None, friction=None, wall_friction=None, safety=COMPRESS_SAFETY, force_tol=FORCE_TOL,
              settle_tol=COMPRESS_KE_TOL, lid_speed=None, max_time=2.0, checkpoint_seconds=CHECKPOINT_SECONDS,
-             progress=True, similarity=True, max_overlap=None, drag_time=None) -> PackResult:
+             progress=True, similarity=True, max_overlap=None, drag_time=None, damping=None,
+             damping_start="target", quench_time=None, balance_tol=None) -> PackResult:
     """Press a packing with a flat lid to a target stress, servo-controlled on the measured lid force.
 
     A lid starts a quarter diameter above the highest grain and moves down at ``lid_speed`` while free; fix
@@ -47,8 +57,9 @@ def compress(packing, *, pressure=1e6, out=None, solid=None, modulus=None, overw
     out : path, optional
     force_tol : float
         Relative tolerance on the lid force.
-    settle_tol : float
-        E_kin / (N m g d) criterion.
+    settle_tol : float or None
+        Kinetic-energy criterion E_kin / (F_target d) < settle_tol (default 1e-9). None drops it; then
+        ``balance_tol`` must be given.
     lid_speed : float, optional
         Free lid speed v [m/s] (default 0.2, times s^(1/2) under ``similarity``). On a 150-grain bed at
         630 MPa, 0.2 m/s reached 1 MPa in 0.054 s of simulated time, 0.05 m/s in 0.28 s, with the same stress
@@ -68,12 +79,32 @@ def compress(packing, *, pressure=1e6, out=None, solid=None, modulus=None, overw
         Relaxation time m / gamma of the viscous drag on every grain [s] (default 0.02 under ``similarity``,
         no drag otherwise). The drag does not move a static end state; a shorter time damps the settling
         harder (issue 16 measures what it saves).
+    damping : float, optional
+        Cundall local non-viscous damping coefficient gamma, 0 < gamma < 1 (LAMMPS ``fix damping/cundall``,
+        the same gamma on forces and torques); default none. Every force component is reduced by gamma F while it
+        accelerates its grain and raised by gamma F while it decelerates it, so the damping vanishes with the
+        net force and leaves static states where they are; it changes the path, though (from the start of the
+        press it lowered a 120-grain bed's packing fraction by 1.8 %, benchmarks/compress_quench.md).
+    damping_start : {"target", "start"}
+        When ``damping`` (and ``quench_time``) start: with the first chunk at whose end the lid force has
+        reached (1 - force_tol) F_target, or from the first step.
+    quench_time : float, optional
+        Relaxation time m / gamma [s] of an extra viscous drag on every grain that starts as ``damping_start``
+        says (default none).
+    balance_tol : float, optional
+        Force-balance criterion: the bed is settled when the chunk-averaged lid force is within ``force_tol``
+        and the mean unbalanced force per grain, mean |F_net|, is below ``balance_tol`` times the mean normal
+        force of the touching grain pairs (both from LAMMPS at the end of a chunk; with ``settle_tol`` also the
+        kinetic-energy criterion). Default none: the kinetic-energy criterion alone. A grain that carries no
+        load is balanced too, so this criterion does not wait for near-contacts to close (measured: fewer
+        contacts than the energy criterion gives, benchmarks/compress_quench.md).
 
     Returns
     -------
     PackResult
         ``measured['stress']`` is the chunk-averaged lid force over the cross-section [Pa], in real units
-        (divided by s under ``similarity``).
+        (divided by s under ``similarity``); ``measured['force_balance']`` the last mean |F_net| / mean contact
+        force.
 
     Examples
     --------
@@ -82,6 +113,12 @@ def compress(packing, *, pressure=1e6, out=None, solid=None, modulus=None, overw
     >>> res = compress(bed, pressure=1e5, progress=False)
     >>> abs(res.measured["stress_error"]) < 0.05, [w.side for w in res.packing.walls]
     (True, ['lo', 'hi'])
+
+    Cundall damping once the lid is on target, and the force-balance criterion instead of the energy one:
+
+    >>> res = compress(bed, pressure=1e5, damping=0.7, settle_tol=None, balance_tol=1e-3, progress=False)
+    >>> res.settled, abs(res.measured["stress_error"]) < 0.01, res.measured["force_balance"] < 1e-3
+    (True, True, True)
     """
     try:
         P = float(pressure)
@@ -90,6 +127,23 @@ def compress(packing, *, pressure=1e6, out=None, solid=None, modulus=None, overw
     if not np.isfinite(P) or P <= 0:
         raise InputError(f"pressure must be positive [Pa], got {pressure!r}", field="pressure", value=pressure)
     force_tol = positive("force_tol", force_tol)
+    if settle_tol is None and balance_tol is None:
+        raise InputError("give settle_tol or balance_tol (or both): without either nothing ends the settling",
+                         field="settle_tol", value=None)
+    settle_tol = None if settle_tol is None else positive("settle_tol", settle_tol)
+    balance_tol = None if balance_tol is None else positive("balance_tol", balance_tol)
+    if damping is not None:
+        try:
+            damping = float(damping)
+        except (TypeError, ValueError):
+            raise InputError(f"damping must be a number, got {damping!r}", field="damping", value=damping) from None
+        if not 0.0 < damping < 1.0:
+            raise InputError(f"damping (Cundall gamma) must lie in (0, 1), got {damping!r}", field="damping",
+                             value=damping)
+    quench_time = None if quench_time is None else positive("quench_time", quench_time)
+    if damping_start not in DAMPING_STARTS:
+        raise InputError(f"damping_start must be one of {', '.join(DAMPING_STARTS)}, got {damping_start!r}",
+                         field="damping_start", value=damping_start)
     _check_out(out, overwrite)
     pk = _load(packing, max_overlap)
     solid = _solid_of(pk, solid)
@@ -113,6 +167,11 @@ def compress(packing, *, pressure=1e6, out=None, solid=None, modulus=None, overw
               "similarity": bool(similarity)}
     if drag_time is not None:  # only then: the parameters of earlier runs (and their resumes) stay as they were
         params["drag_time"] = float(drag_time)
+    aids = {"damping": damping, "quench_time": quench_time, "balance_tol": balance_tol}
+    aids = {k: v for k, v in aids.items() if v is not None}  # likewise: recorded only when used
+    if damping is not None or quench_time is not None:
+        aids["damping_start"] = damping_start
+    params.update(aids)
     sess = Session("compress", out, params, resume=resume, overwrite=overwrite,
                    checkpoint_seconds=checkpoint_seconds, progress=progress)
     ok = False
@@ -127,9 +186,14 @@ def compress(packing, *, pressure=1e6, out=None, solid=None, modulus=None, overw
         m_mean = model.density * 4.0 / 3.0 * np.pi * float(np.mean(pk.radii ** 3))
         tau = (0.02 if similarity else None) if drag_time is None else positive("drag_time", drag_time)
         drag = 0.0 if tau is None else m_mean / tau
+        quench = 0.0 if quench_time is None else m_mean / quench_time
+        # The aids are on from the first step, or once the lid reached its target (a resume knows which).
+        aids_on = damping_start == "start" or bool(sess.state.get("aids_on", False) if sess.resumed else False)
         variables = {**model.lammps_vars(), **cont.lammps_vars(), "dt": dt, "skin": 0.1 * dmax, "g": GRAVITY * s,
                      "zbot": frame.zbot, "thermo_n": chunk, "pressure": P_sim, "area": cont.area, "zlid0": zlid0,
-                     "zlid_now": zlid_now, "v_lid": v_lid, "drag": drag}
+                     "zlid_now": zlid_now, "v_lid": v_lid, "drag": drag,
+                     "damping": 0.0 if damping is None else damping, "damping_on": int(aids_on and damping is not None),
+                     "quench": quench, "quench_on": int(aids_on and quench_time is not None)}
         lmp = sess.start("compress.in", variables, data)
         g0 = lmp.gather()
         scale = F * 2.0 * float(np.mean(g0.radii))
@@ -137,20 +201,47 @@ def compress(packing, *, pressure=1e6, out=None, solid=None, modulus=None, overw
         t_min = max(gap, 0.0) / v_lid + 0.05
 
         def on_target(th):
-            return abs(th["f_avg[3]"] / F - 1.0) < force_tol
+            return abs(th["f_avg[3]"] / F - 1.0) < force_tol and (balance_tol is None or th["v_fratio"] < balance_tol)
 
-        settled, th = sess.settle(chunk, sess.step0 + int(t_min / dt), sess.step0 + int(max_time / dt), settle_tol,
-                                  scale, "compress", extra=on_target, state=lambda th: {"zlid": th["v_zlid"]})
+        switched = {"on": aids_on}
+        if sess.resumed and "aids_on_step" in sess.state:
+            switched["step"] = int(sess.state["aids_on_step"])
+
+        def switch_on(th):  # the aids start with the first chunk whose lid force reaches the target
+            if switched["on"] or (damping is None and quench_time is None) or th["v_Flid"] < (1.0 - force_tol) * F:
+                return
+            if damping is not None:
+                lmp.command(f"fix cundall all damping/cundall {damping!r} {damping!r}")
+                lmp.command(f"variable damping_g equal {damping!r}")
+            if quench_time is not None:
+                lmp.command(f"fix quench all viscous {quench!r}")
+                lmp.command(f"variable quench_g equal {quench!r}")
+            switched["on"] = True
+            switched["step"] = lmp.step - sess.step0
+
+        def state(th):
+            st = {"zlid": th["v_zlid"]}
+            if damping is not None or quench_time is not None:  # only then, as the parameters
+                st["aids_on"] = switched["on"]
+                if "step" in switched:
+                    st["aids_on_step"] = switched["step"]
+            return st
+
+        settled, th = sess.settle(chunk, sess.step0 + int(t_min / dt), sess.step0 + int(max_time / dt),
+                                  float("inf") if settle_tol is None else settle_tol, scale, "compress",
+                                  extra=on_target, state=state, on_chunk=switch_on)
         zlid = th["v_zlid"]
         stress = th["f_avg[3]"] / cont.area / s
         extra = {"pressure": P, "stress_measured": stress, "lid_force": th["f_avg[3]"] / s,
                  "lid_position": zlid, "settled": settled, "settle_tol": settle_tol,
-                 "force_tol": force_tol, "lid_speed": v_lid, "similarity": bool(similarity)}
+                 "force_tol": force_tol, "lid_speed": v_lid, "similarity": bool(similarity), **aids}
         if similarity:
             extra.update({"force_scale": s, "pressure_simulated": P_sim, "gravity_simulated": GRAVITY * s,
                           "E_contact": solid.E, "nu_contact": solid.nu, "contact_radius_scale": 1.0})
         meas = {"lid_force": th["f_avg[3]"] / s, "target_force": F / s, "stress": stress, "pressure": P,
-                "stress_error": stress / P - 1.0, "lid_position": zlid}
+                "stress_error": stress / P - 1.0, "lid_position": zlid, "force_balance": th["v_fratio"]}
+        if "step" in switched:
+            meas["aids_on_step"] = switched["step"]  # steps of this stage before the aids started
         res = sess.finish(th, frame, ids, sess.stage_meta(pk, solid, model, dt, safety, th, extra), settled,
                           lid=zlid, force_scale=s, measured=meas)
         ok = True
