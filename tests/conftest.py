@@ -14,6 +14,30 @@ def printed_digits_ok(value, printed: str) -> bool:
     return abs(float(value) - float(s)) <= 0.5 * ulp * (1 + 1e-9)
 
 
+def kill_at_checkpoint(child, state, ready, timeout, kill=None):
+    """Poll a child run's checkpoint ``state`` (state.json) until ``ready(dict)`` returns a value, then kill the
+    child (SIGKILL, or ``kill(child)``) and return that value; None if the child ended or ``timeout`` [s] ran out
+    first. A state file caught half-written is read again at the next poll."""
+    import json
+    import signal
+    import time
+    t0 = time.time()
+    try:
+        while child.poll() is None and time.time() - t0 < timeout:
+            if state.exists():
+                try:
+                    got = ready(json.loads(state.read_text()))
+                except json.JSONDecodeError:
+                    got = None
+                if got is not None:
+                    (kill or (lambda c: c.send_signal(signal.SIGKILL)))(child)
+                    return got
+            time.sleep(0.01)
+        return None
+    finally:
+        child.wait()
+
+
 @pytest.fixture
 def glass():
     return nh.materials.GLASS

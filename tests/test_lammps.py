@@ -10,10 +10,8 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import signal
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
@@ -27,6 +25,8 @@ from netheat.lammps.compression import FORCE_TOL
 from netheat.lammps.model import _solid_of
 from netheat.cli.pack import add_commands
 from netheat.materials import LI4SIO4
+
+from conftest import kill_at_checkpoint
 
 D = 2.3e-3
 R_CYL = 6e-3
@@ -157,20 +157,8 @@ def test_killed_and_resumed_vibration_matches_an_uninterrupted_run(poured, tmp_p
     out = tmp_path / "killed.dump"
     state = Path(str(out) + ".ckpt") / "state.json"
     child = subprocess.Popen([sys.executable, "-c", _CHILD, str(poured[0]), str(K), str(out)])
-    killed_at = None
-    t0 = time.time()
-    while child.poll() is None and time.time() - t0 < 60:
-        if state.exists():
-            try:
-                done = json.loads(state.read_text()).get("periods_done", 0)
-            except json.JSONDecodeError:
-                done = 0
-            if done >= 5:
-                child.send_signal(signal.SIGKILL)
-                killed_at = done
-                break
-        time.sleep(0.01)
-    child.wait()
+    killed_at = kill_at_checkpoint(child, state, lambda st: st["periods_done"] if st.get("periods_done", 0) >= 5
+                                   else None, 60)
     assert killed_at is not None and killed_at < K, "the child finished before it could be killed"
     assert not out.exists()
 
@@ -223,20 +211,9 @@ def test_killed_and_resumed_compression_continues_without_a_kick(poured, pressed
     out = tmp_path / "killed.dump"
     state = Path(str(out) + ".ckpt") / "state.json"
     child = subprocess.Popen([sys.executable, "-c", _CHILD_COMPRESS, str(poured[0]), str(out)])
-    killed_at = None
-    t0 = time.time()
-    while child.poll() is None and time.time() - t0 < 120:
-        if state.exists():
-            try:
-                zlid = json.loads(state.read_text()).get("zlid", np.inf)
-            except json.JSONDecodeError:
-                zlid = np.inf
-            if zlid < top - 0.45 * D:  # the lid is in the bed and loads it (it stops ~0.5 d lower)
-                child.send_signal(signal.SIGKILL)
-                killed_at = zlid
-                break
-        time.sleep(0.01)
-    child.wait()
+    # killed once the lid is in the bed and loads it (it stops ~0.5 d lower)
+    killed_at = kill_at_checkpoint(child, state, lambda st: st["zlid"] if st.get("zlid", np.inf) < top - 0.45 * D
+                                   else None, 120)
     assert killed_at is not None, "the child finished before it could be killed"
     assert not out.exists()
     res = compress(poured[0], pressure=1e6, out=out, resume=True, progress=False)

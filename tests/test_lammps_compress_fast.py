@@ -16,12 +16,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-import netheat as nh
 from netheat.contact_units import find_units
 from netheat.lammps import compress, pour
 from netheat.lammps.compression import FAST_SETTLING, FORCE_TOL
 
-pytestmark = pytest.mark.lammps
 
 D = 2.3e-3
 #: The protocol under test (netheat.lammps.compression.FAST_SETTLING).
@@ -37,19 +35,8 @@ Z_DEFICIT_MAX = 0.8
 RESUMED = {"damping": 0.7, "settle_tol": None, "balance_tol": 1e-6}
 
 
-def _lammps_starts() -> bool:
-    code = ("import netheat.lammps as L, lammps; "
-            "lammps.lammps(cmdargs=['-nocite', '-log', 'none', '-screen', 'none']).close()")
-    try:
-        return subprocess.run([sys.executable, "-c", code], capture_output=True, timeout=120).returncode == 0
-    except (OSError, subprocess.TimeoutExpired):
-        return False
-
-
 @pytest.fixture(scope="module")
 def bed(tmp_path_factory):
-    if not _lammps_starts():
-        pytest.skip("LAMMPS does not start on this machine (pip install lammps mpich)")
     out = tmp_path_factory.mktemp("fast") / "pour.dump"
     pour(120, D, cylinder=5e-3, seed=4, out=out, progress=False)
     return out

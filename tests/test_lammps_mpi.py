@@ -11,12 +11,12 @@ import shutil
 import signal
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import pytest
 
 import netheat as nh
+from conftest import kill_at_checkpoint
 from netheat.lammps import pour
 
 D, R_CYL, N = 2.3e-3, 5e-3, 60
@@ -99,20 +99,8 @@ def test_killed_two_rank_vibration_resumes_on_two_ranks(tmp_path):
     state = Path(str(out) + ".ckpt") / "state.json"
     cmd = [MPIEXEC, "-n", "2", sys.executable, "-c", _VIBRATE, str(bed.path), str(K), str(out)]
     child = subprocess.Popen(cmd + ["0"], start_new_session=True)
-    killed_at = None
-    t0 = time.time()
-    while child.poll() is None and time.time() - t0 < 300:
-        if state.exists():
-            try:
-                done = json.loads(state.read_text()).get("periods_done", 0)
-            except json.JSONDecodeError:
-                done = 0
-            if done >= 4:
-                os.killpg(child.pid, signal.SIGKILL)
-                killed_at = done
-                break
-        time.sleep(0.01)
-    child.wait()
+    killed_at = kill_at_checkpoint(child, state, lambda st: st["periods_done"] if st.get("periods_done", 0) >= 4
+                                   else None, 300, kill=lambda c: os.killpg(c.pid, signal.SIGKILL))  # both ranks
     assert killed_at is not None and killed_at < K, "the run finished before it could be killed"
     assert not out.exists()
     res = subprocess.run(cmd + ["1"], capture_output=True, text=True, timeout=600)
