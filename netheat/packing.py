@@ -174,6 +174,24 @@ class Box:
         """Points x = lo + H s [m] of fractional coordinates s (..., 3)."""
         return self.lo + np.asarray(s, dtype=np.float64) @ self.matrix.T
 
+    def minimum_image(self, vectors, inplace: bool = False) -> np.ndarray:
+        """Separation vectors [m] (..., 3) with the minimum-image convention along the periodic axes (a tilted
+        cell: along its edge vectors). ``inplace=True`` changes a float64 array in place and returns it."""
+        v = vectors if inplace else np.array(vectors, dtype=np.float64, copy=True)
+        if self.triclinic:
+            # LAMMPS's order for an upper-triangular cell: c (z) first, then b (y), then a (x).
+            H = self.matrix
+            for a in (2, 1, 0):
+                k = np.round(v[..., a] / H[a, a])
+                for b in range(a + 1):
+                    v[..., b] -= k * H[b, a]
+            return v
+        for a in range(3):
+            if self.periodic[a]:
+                L = self.lengths[a]
+                v[..., a] -= L * np.round(v[..., a] / L)
+        return v
+
     @property
     def widths(self) -> np.ndarray:
         """Distance between opposite faces per axis [m]: the lengths, or for a tilted cell its volume over the
@@ -481,20 +499,7 @@ class Packing:
 
         ``inplace=True`` changes a float64 array in place (no copy) and returns it.
         """
-        v = vectors if inplace else np.array(vectors, dtype=np.float64, copy=True)
-        if self.box.triclinic:
-            # LAMMPS's order for an upper-triangular cell: c (z) first, then b (y), then a (x).
-            H = self.box.matrix
-            for a in (2, 1, 0):
-                k = np.round(v[..., a] / H[a, a])
-                for b in range(a + 1):
-                    v[..., b] -= k * H[b, a]
-            return v
-        for a in range(3):
-            if self.box.periodic[a]:
-                L = self.box.lengths[a]
-                v[..., a] -= L * np.round(v[..., a] / L)
-        return v
+        return self.box.minimum_image(vectors, inplace)
 
     def _tilt_reach(self) -> float:
         """1 / (smallest singular value of H diag(1/L)): a tilted cell's distance |r| is at least the distance

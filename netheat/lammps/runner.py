@@ -297,7 +297,9 @@ class Lammps:
         them before it has: under ``mpiexec -n 2`` a vibrated bed was read by rank 1 before rank 0 had written
         it. A no-op cost on one rank."""
         if self.nprocs > 1:
-            self.command("variable netheat_barrier equal count(all)")
+            if not getattr(self, "_barrier", False):  # defined once: a command makes the next run redo its set-up
+                self.command("variable netheat_barrier equal count(all)")
+                self._barrier = True
             self.variable("netheat_barrier")
 
     def log_tail(self, n=25) -> str:

@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..packing import Packing
+from ..packing import Box, Packing
 from ._voro import import_freud
 from .boundaries import Bounds
 
@@ -25,25 +25,22 @@ class FreudFrame:
     origin: np.ndarray
     scale: float
     lengths: np.ndarray  # freud box lengths in scaled units
-    tilt: tuple = (0.0, 0.0, 0.0)  # freud's dimensionless tilt factors xy / Ly, xz / Lz, yz / Lz
+    cell: Box | None = None  # the packing's tilted periodic cell, if it is one
 
     @property
     def params(self) -> list:
-        """Lx, Ly, Lz, xy, xz, yz: the arguments of ``freud.box.Box`` (and of ``tessellate``)."""
-        return [float(v) for v in self.lengths] + [float(t) for t in self.tilt]
+        """Lx, Ly, Lz, xy, xz, yz: the arguments of ``freud.box.Box`` (and of ``tessellate``); freud's tilt
+        factors are dimensionless, LAMMPS's xy / Ly, xz / Lz, yz / Lz."""
+        tilt = (0.0, 0.0, 0.0) if self.cell is None else np.asarray(self.cell.tilt) / self.cell.lengths[[1, 2, 2]]
+        return [float(v) for v in self.lengths] + [float(t) for t in tilt]
 
     def to_freud(self, x) -> np.ndarray:
+        # Wrap periodic axes into [-L/2, L/2) in float64, before rounding to float32 (a tilted cell: the
+        # cell's own minimum image about its centre).
+        if self.cell is not None:
+            return (self.cell.minimum_image(np.asarray(x, dtype=np.float64) - self.origin, inplace=True)
+                    / self.scale).astype(np.float32)
         u = (np.asarray(x, dtype=np.float64) - self.origin) / self.scale
-        # Wrap periodic axes into [-L/2, L/2) in float64, before rounding to float32 (a tilted cell: its
-        # fractional coordinates into [-1/2, 1/2)).
-        if any(self.tilt):
-            Lx, Ly, Lz = self.lengths
-            xy, xz, yz = self.tilt[0] * Ly, self.tilt[1] * Lz, self.tilt[2] * Lz
-            for a, col in ((2, (xz, yz, Lz)), (1, (xy, Ly, 0.0)), (0, (Lx, 0.0, 0.0))):
-                k = np.round(u[:, a] / col[a])
-                for b in range(a + 1):
-                    u[:, b] -= k * col[b]
-            return u.astype(np.float32)
         u -= self.lengths * np.round(u / self.lengths)
         return u.astype(np.float32)
 
@@ -73,5 +70,5 @@ def freud_frame(packing: Packing, bounds: Bounds, pad) -> FreudFrame:
     if box.triclinic:  # fully periodic: centred on the cell's centre, lo + H (1/2, 1/2, 1/2)
         xy, xz, yz = box.tilt
         origin = box.lo + 0.5 * (box.lengths + np.array([xy + xz, yz, 0.0]))
-        return FreudFrame(origin, scale, length / scale, (xy / length[1], xz / length[2], yz / length[2]))
+        return FreudFrame(origin, scale, length / scale, box)
     return FreudFrame(origin, scale, length / scale)
