@@ -35,11 +35,13 @@ class ThermalWalls:
         return self.hot - self.cold
 
 
-def thermal_walls(packing: Packing, axis="z", walls: str = "box") -> ThermalWalls:
+def thermal_walls(packing: Packing, axis="z", walls: str = "box", extent=None) -> ThermalWalls:
     """Place the hot and cold walls.
 
     ``walls='box'``: the packing's stored plane walls on ``axis`` where they exist, else the box faces.
     ``walls='tangent'``: tangent to the outermost grain surfaces. The hot wall is at the upper coordinate.
+    ``extent``: (lowest, highest) grain surface on ``axis`` [m] of the whole packing when ``packing`` is one part
+    of it (a rank's slab, netheat.distributed); the tangent walls stand there.
 
     Examples
     --------
@@ -60,7 +62,7 @@ def thermal_walls(packing: Packing, axis="z", walls: str = "box") -> ThermalWall
         lo = wl.position if wl is not None else float(packing.box.lo[a])
         hi = wh.position if wh is not None else float(packing.box.hi[a])
     elif walls == "tangent":
-        lo, hi = float(np.min(z - r)), float(np.max(z + r))
+        lo, hi = (float(np.min(z - r)), float(np.max(z + r))) if extent is None else map(float, extent)
     else:
         raise InputError(f"walls must be 'box' or 'tangent' here, got {walls!r}", field="walls", value=walls)
     tw = ThermalWalls(a, lo, hi)
@@ -180,8 +182,9 @@ def find_units(packing: Packing, axis="z", walls: str = "box", eta: float = ETA)
     packing : Packing
     axis : {'x', 'y', 'z'}
         Heat axis: the hot and cold walls are normal to it.
-    walls : {'box', 'tangent', 'none'}
-        Where the walls stand (see :func:`thermal_walls`); 'none' finds grain-grain units only (periodic cells).
+    walls : {'box', 'tangent', 'none'} or ThermalWalls
+        Where the walls stand (see :func:`thermal_walls`, or walls already placed); 'none' finds grain-grain
+        units only (periodic cells).
     eta : float
         Cutoff factor of (M5).
 
@@ -192,7 +195,10 @@ def find_units(packing: Packing, axis="z", walls: str = "box", eta: float = ETA)
     >>> u.n_units, int((u.wall >= 0).sum())
     (4, 2)
     """
-    tw = None if walls == "none" else thermal_walls(packing, axis, walls)
+    if isinstance(walls, ThermalWalls):
+        tw = walls
+    else:
+        tw = None if walls == "none" else thermal_walls(packing, axis, walls)
     pos, rad = packing.positions, packing.radii
     # Every candidate lies within packing.neighbour_cutoff(eta); at eta <= ETA this filters the pair list that
     # the packing's validation already made (one tree query in all).

@@ -32,15 +32,19 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.sparse.csgraph import connected_components
 
+from ._mpi import PeerError, RankError, SelfComm, allreduce, collective
 from .conductance import ALPHA_LAMBDA_RANGE, AlphaRangeWarning, ContactModel, Conductances, conductances
 from .contact_units import COLD, ETA, HOT, ThermalWalls, Units, find_units, thermal_walls
-from .errors import InputError, NetheatError, SolverError
+from .errors import InputError, SolverError, format_ids
 from .hertz import hertz_radius_scale, sim_modulus
-from .keff import DEFAULT_TOL, check_delta_T, gradient_fit, linear_start, unit_heat, walled_summary_head
+from .io import read_packing, sniff_format
+from .io._common import grain_lines
+from .io.dump_parts import read_dump_part
+from .keff import DEFAULT_TOL, check_delta_T, linear_start, unit_heat, walled_summary_head
 from .materials import Gas, Mixture, Solid
-from .packing import Packing, PlaneWall
+from .packing import MAX_COORDINATE, Packing, axis_index
 from .pathways import pathway_shares
-from .radiation import warn_if_radiation_matters
+from .radiation import damkoehler_kr, grain_emissivity, has_emissivity, warn_if_radiation_matters
 from .result import Result
 
 #: The serial solver names and the PETSc preconditioner each maps to (always with CG): BoomerAMG is classical
@@ -54,99 +58,306 @@ INSTALL_HINT = ("the PETSc engine needs petsc4py and mpi4py built against one MP
                 "petsc-dev, then pip install petsc4py==<its version> mpi4py with PETSC_DIR set; .ci/petsc does it)")
 
 
-class RankError(NetheatError):
-    """An error raised on another MPI rank, re-raised on rank 0 with that rank's message."""
-
-
-class PeerError(NetheatError):
-    """Raised on a rank whose own step succeeded while another rank's failed (rank 0 reports that one)."""
-
-
 # ------------------------------------------------------------------------------------------ decomposition
+def halo_width(r_max: float, eta: float = ETA) -> float:
+    """(2 r_max)(1 + eta) [m], with a relative margin of 1e-9: a unit joins centres at most
+    r_i + r_j + eta r_ij <= (2 + eta) r_max apart, so every partner of a grain lies within this of it."""
+    return 2.0 * float(r_max) * (1.0 + float(eta)) * (1.0 + 1e-9)
+
+
+def _key(x) -> int:
+    """An integer that orders float64 values as the floats (the bits, with negatives mirrored)."""
+    b = int(np.float64(x).view(np.int64))
+    return b if b >= 0 else -(b & 0x7FFF_FFFF_FFFF_FFFF)
+
+
+def _value(k: int) -> float:
+    b = k if k >= 0 else (-k) | -(1 << 63)
+    return float(np.int64(b).view(np.float64))
+
+
+def kth_smallest(comm, values, ranks) -> np.ndarray:
+    """The ranks[k]-th smallest (1-based) of the values of all ranks, exactly, each rank passing its own: a
+    bisection over the float64 values by their bits, about 64 reductions of len(ranks) counts, no gathering.
+
+    Examples
+    --------
+    >>> kth_smallest(SelfComm(), np.array([0.3, -0.1, 0.2, 0.4]), [1, 3]).tolist()
+    [-0.1, 0.3]
+    """
+    v = np.sort(np.asarray(values, np.float64))
+    t = np.asarray(ranks, np.int64)
+    lo = allreduce(comm, float(v[0]) if v.size else np.inf, "min")
+    hi = allreduce(comm, float(v[-1]) if v.size else -np.inf, "max")
+    a = [_key(lo) - 1] * t.size  # count(v <= value(a)) < t <= count(v <= value(b))
+    b = [_key(hi)] * t.size
+    while any(bk - ak > 1 for ak, bk in zip(a, b)):
+        mid = [ak + (bk - ak) // 2 for ak, bk in zip(a, b)]
+        c = allreduce(comm, np.searchsorted(v, [_value(m) for m in mid], side="right").astype(np.int64))
+        for k in range(t.size):
+            if c[k] >= t[k]:
+                b[k] = mid[k]
+            else:
+                a[k] = mid[k]
+    return np.array([_value(k) for k in b])
+
+
+def distributed_median(comm, values):
+    """np.median of the values of all ranks (each passes its own; None when there are none).
+
+    Examples
+    --------
+    >>> distributed_median(SelfComm(), np.array([4.0, 1.0, 3.0, 2.0]))
+    2.5
+    """
+    n = int(allreduce(comm, int(np.size(values))))
+    if n == 0:
+        return None
+    m = kth_smallest(comm, values, [(n - 1) // 2 + 1, n // 2 + 1])
+    return float(np.mean(m))
+
+
+def slab_cuts(comm, z, size: int | None = None) -> np.ndarray:
+    """The (size - 1) coordinates that cut the grains into slabs of equal count along an axis.
+
+    Each rank passes the coordinates of its own share of the grains (every grain on exactly one rank, in any
+    order). Cut k is the ceil(k N / size)-th smallest coordinate (:func:`kth_smallest`): rank r then owns the
+    grains with cuts[r - 1] < z <= cuts[r] (:func:`slab_owner`), N / size of them up to ties at a cut.
+
+    Examples
+    --------
+    >>> slab_cuts(SelfComm(), np.array([0.3, 0.1, 0.2, 0.4]), 2).tolist()
+    [0.2]
+    """
+    size = comm.size if size is None else int(size)
+    z = np.asarray(z, np.float64)
+    z = z[np.isfinite(z)]
+    n = int(allreduce(comm, int(z.size)))
+    if size <= 1 or n == 0:
+        return np.zeros(0)
+    return kth_smallest(comm, z, [(k * n + size - 1) // size for k in range(1, size)])
+
+
+def slab_owner(cuts, z) -> np.ndarray:
+    """The rank owning each coordinate: r with cuts[r - 1] < z <= cuts[r]; NaN goes to rank 0 (which then
+    reports it)."""
+    z = np.asarray(z, np.float64)
+    return np.where(np.isnan(z), 0, np.searchsorted(cuts, z, side="left")).astype(np.int64)
+
+
+def slab_reach(cuts, z, halo: float):
+    """(first, last) rank whose sub-packing holds each grain: every rank owning a coordinate within ``halo``."""
+    z = np.asarray(z, np.float64)
+    return slab_owner(cuts, z - halo), slab_owner(cuts, z + halo)
+
+
 @dataclass(frozen=True, eq=False)
-class Slabs:
-    """Grains cut into slabs of equal count along the heat axis.
+class Piece:
+    """One rank's share of a packing: the grains of its slab along the heat axis and the halo around it.
 
     Attributes
     ----------
-    axis : int
-    owner : (N,) int64
+    packing : Packing
+        The owned and halo grains, in file order, in the whole packing's box and container, with its walls and
+        metadata (a Packing of their own, validated).
+    glob : (n,) int64
+        File-order index of each grain of ``packing`` in the whole packing (sorted).
+    owner : (n,) int64
         Rank owning each grain.
-    lo, hi : (size,) float64
-        Lowest and highest owned centre coordinate of each slab [m].
+    cuts : (size - 1,) float64
+        The slab cuts on ``axis`` [m] (:func:`slab_cuts`).
     halo : float
-        Halo width [m]: every grain within it of a slab's owned range is in that rank's sub-packing.
+        Halo width [m] (:func:`halo_width`).
+    axis, rank, n_grains
+        Heat axis, this rank, grains of the whole packing.
+    radius_range : (float, float)
+        Smallest and largest radius of the whole packing [m].
+    bytes_read : int
+        Bytes of the file's atom table this rank parsed (0: the file was read whole).
     """
 
-    axis: int
+    packing: Packing
+    glob: np.ndarray
     owner: np.ndarray
-    lo: np.ndarray
-    hi: np.ndarray
+    cuts: np.ndarray
     halo: float
+    axis: int
+    rank: int
+    n_grains: int
+    radius_range: tuple
+    bytes_read: int = 0
 
     @property
-    def size(self) -> int:
-        return int(self.lo.shape[0])
+    def is_owned(self) -> np.ndarray:
+        return self.owner == self.rank
 
-    def grains(self, packing: Packing, rank: int):
-        """(owned, halo): sorted global indices of the grains ``rank`` owns and of its halo grains."""
-        z = packing.positions[:, self.axis]
-        mine = self.owner == rank
-        near = (z >= self.lo[rank] - self.halo) & (z <= self.hi[rank] + self.halo) & ~mine
-        return np.flatnonzero(mine), np.flatnonzero(near)
+    @property
+    def n_owned(self) -> int:
+        return int(np.count_nonzero(self.is_owned))
+
+    def describe(self) -> str:
+        """The whole packing's ``repr``, from this piece and the global figures."""
+        pk = self.packing
+        kind = "cylinder" if pk.container is not None else "box"
+        per = "".join("p" if p else "f" for p in pk.box.periodic)
+        return (f"Packing(n_grains={self.n_grains}, container={kind}, periodic={per}, walls={len(pk.walls)}, "
+                f"r=[{self.radius_range[0]:.4g}, {self.radius_range[1]:.4g}] m)")
 
 
-def slab_decomposition(packing: Packing, size: int, axis: int = 2, eta: float = ETA) -> Slabs:
-    """Cut the grains into ``size`` slabs of equal grain count along ``axis``, with a halo of (2 r_max)(1 + eta).
-
-    A unit joins grains whose centres are at most r_i + r_j + eta r_ij <= (2 + eta) r_max apart, so the halo holds
-    every partner of an owned grain, and each rank finds every unit that crosses its slab's faces.
-
-    Examples
-    --------
-    >>> import netheat as nh
-    >>> pk = nh.gallery.simple_cubic((2, 2, 6), radius=1e-3, gap=1e-6)
-    >>> s = slab_decomposition(pk, 2)
-    >>> np.bincount(s.owner).tolist(), round(s.halo / 1e-3, 6)
-    ([12, 12], 3.0)
-    >>> [len(g) for g in s.grains(pk, 0)]   # 3 layers owned, the 2 layers above within 3 r
-    [12, 4]
-    """
-    n = packing.n_grains
+def _check_ranks(size: int, n: int, path=None):
     if size > n:
-        raise InputError(f"{size} ranks for {n} grains: run on at most {n} ranks", field="ranks", value=size)
-    z = packing.positions[:, axis]
-    order = np.argsort(z, kind="stable")
-    owner = np.empty(n, np.int64)
-    owner[order] = (np.arange(n, dtype=np.int64) * size) // n
-    first = np.searchsorted((np.arange(n) * size) // n, np.arange(size))
-    last = np.append(first[1:], n) - 1
-    halo = 2.0 * float(packing.radii.max()) * (1.0 + float(eta)) * (1.0 + 1e-9)
-    return Slabs(int(axis), owner, z[order[first]].copy(), z[order[last]].copy(), halo)
+        raise InputError(f"{size} ranks for {n} grains: run on at most {n} ranks", field="ranks", value=size,
+                         path=path)
 
 
-def sub_packing(packing: Packing, grains, walls: ThermalWalls) -> Packing:
-    """The grains ``grains`` (global indices, sorted) of ``packing`` as a packing of their own, in the same box and
-    container, with the thermal walls of the whole packing stored as plane walls on the heat axis (so that
-    ``find_units(sub, axis, 'box')`` places them where the whole packing has them, also for ``walls='tangent'``).
+def _check_heat_axis(box, a: int, path):
+    if box.periodic[a]:  # the message of netheat.contact_units.thermal_walls
+        raise InputError(f"the heat axis {'xyz'[a]} is periodic; hot and cold walls need a non-periodic axis "
+                         "(use --walls none for a fully periodic cell)", field="axis", value="xyz"[a], path=path)
+
+
+def piece_from_packing(comm, packing: Packing, axis="z") -> Piece:
+    """This rank's :class:`Piece` of a packing that every rank holds whole (read from a file that is not a
+    LAMMPS dump, or made in Python). Rank r passes rows [r N / size, (r + 1) N / size) to :func:`slab_cuts`.
 
     Examples
     --------
     >>> import netheat as nh
-    >>> from netheat.contact_units import thermal_walls
-    >>> pk = nh.gallery.chain(4, 1e-3, gap=1e-6)
-    >>> tw = thermal_walls(pk, walls="tangent")
-    >>> sub = sub_packing(pk, np.array([2, 3]), tw)
-    >>> sub.n_grains, sub.ids.tolist(), [w.position for w in sub.walls] == [tw.cold, tw.hot]
-    (2, [3, 4], True)
+    >>> from netheat._mpi import SelfComm
+    >>> pc = piece_from_packing(SelfComm(), nh.gallery.simple_cubic((2, 2, 6), radius=1e-3, gap=1e-6))
+    >>> pc.n_owned, pc.n_grains, round(pc.halo / 1e-3, 6)
+    (24, 24, 3.0)
     """
-    g = np.asarray(grains, np.int64)
-    a = walls.axis
-    kept = [w for w in packing.walls if w.axis != a]
-    planes = (PlaneWall(a, walls.cold, "lo"), PlaneWall(a, walls.hot, "hi"))
-    return Packing(packing.positions[g], packing.radii[g], box=packing.box, ids=packing.ids[g],
-                   container=packing.container, walls=tuple(kept) + planes, types=packing.types[g],
-                   metadata=packing.metadata, max_overlap=packing.max_overlap, source=packing.source)
+    a = axis_index(axis)
+    n, rank, size = packing.n_grains, comm.rank, comm.size
+    _check_ranks(size, n, packing.source)
+    _check_heat_axis(packing.box, a, packing.source)
+    z = packing.positions[:, a]
+    cuts = slab_cuts(comm, z[rank * n // size:(rank + 1) * n // size], size)
+    halo = halo_width(packing.radii.max())
+    first, last = slab_reach(cuts, z, halo)
+    glob = np.flatnonzero((first <= rank) & (rank <= last))
+    if glob.size == n:
+        local = packing
+    else:
+        local = Packing(packing.positions[glob], packing.radii[glob], box=packing.box, ids=packing.ids[glob],
+                        container=packing.container, walls=packing.walls, types=packing.types[glob],
+                        metadata=packing.metadata, max_overlap=packing.max_overlap, source=packing.source)
+    return Piece(local, glob, slab_owner(cuts, z[glob]), cuts, halo, a, rank, n,
+                 (float(packing.radii.min()), float(packing.radii.max())))
+
+
+def _duplicate_ids(comm, part, path):
+    """The serial reader's duplicate-id error, over all ranks: each id is checked on rank id % size."""
+    size = comm.size
+    dest = part.ids % size
+    order = np.argsort(dest, kind="stable")
+    cuts = np.searchsorted(dest[order], np.arange(size + 1))
+    got = comm.alltoall([(part.ids[order[cuts[r]:cuts[r + 1]]], part.lines[order[cuts[r]:cuts[r + 1]]])
+                         for r in range(size)])
+    ids = np.concatenate([g[0] for g in got])
+    lines = np.concatenate([g[1] for g in got])
+    uniq, counts = np.unique(ids, return_counts=True)
+    dup = uniq[counts > 1]
+    k = np.isin(ids, dup)
+    found = comm.allgather((ids[k], lines[k]))
+    ids = np.concatenate([f[0] for f in found])
+    if ids.size:
+        lines = np.concatenate([f[1] for f in found])
+        dup = np.unique(ids)
+        with grain_lines(ids, lambda row: int(lines[row]), path, part.atoms_line):
+            raise InputError(f"duplicate grain ids: {format_ids(dup)}", field="id", ids=dup, value=dup[0],
+                             path=str(path))
+
+
+def _bad_grains(part, path):
+    """The serial reader's error for grains that no slab can place (a coordinate or radius that is not finite,
+    a coordinate beyond MAX_COORDINATE, a radius <= 0), raised by a Packing of those grains alone."""
+    pos, rad = part.positions, part.radii
+    bad = ~np.all(np.isfinite(pos), axis=1) | np.any(np.abs(pos) > MAX_COORDINATE, axis=1) \
+        | ~np.isfinite(rad) | ~(rad > 0)
+    k = np.flatnonzero(bad)
+    if k.size:
+        with grain_lines(part.ids[k], lambda row: int(part.lines[k[row]]), path, part.atoms_line):
+            Packing(pos[k], rad[k], box=part.box, ids=part.ids[k], types=part.types[k], source=str(path),
+                    **part.options)
+
+
+def piece_from_part(comm, part, axis="z") -> Piece:
+    """This rank's :class:`Piece` from the rows it read (:func:`netheat.io.dump_parts.read_dump_part`): the ids
+    checked for duplicates across ranks, the slab cuts found, and every row sent to each rank whose slab or halo
+    holds it (one all-to-all exchange); then the rank's grains become a validated Packing (with file lines in
+    its errors)."""
+    a = axis_index(axis)
+    path = part.path
+    size, rank = comm.size, comm.rank
+    types = np.ones(part.n, np.int64) if part.types is None else part.types
+    part.types = types
+
+    def checks():
+        _check_ranks(size, part.n_atoms, path)
+        _check_heat_axis(part.box, a, path)
+        _bad_grains(part, path)
+
+    collective(comm, _duplicate_ids, comm, part, path)
+    collective(comm, checks)
+    z = part.positions[:, a]
+    cuts = slab_cuts(comm, z, size)
+    r_lo = allreduce(comm, float(part.radii.min()) if part.n else np.inf, "min")
+    r_hi = allreduce(comm, float(part.radii.max()) if part.n else -np.inf, "max")
+    halo = halo_width(r_hi)
+    first, last = slab_reach(cuts, z, halo)
+    reps = last - first + 1
+    src = np.repeat(np.arange(part.n), reps)
+    dest = np.repeat(first, reps) + (np.arange(src.size) - np.repeat(np.cumsum(reps) - reps, reps))
+    order = np.argsort(dest, kind="stable")
+    src, dest = src[order], dest[order]
+    bounds = np.searchsorted(dest, np.arange(size + 1))
+    ints = np.column_stack([part.first_row + np.arange(part.n), part.ids, types, part.lines])
+    flts = np.column_stack([part.positions, part.radii])
+    got = comm.alltoall([(ints[src[bounds[r]:bounds[r + 1]]], flts[src[bounds[r]:bounds[r + 1]]])
+                         for r in range(size)])
+    del ints, flts, src, dest
+    ints = np.concatenate([g[0] for g in got])
+    flts = np.concatenate([g[1] for g in got])
+    del got
+    order = np.argsort(ints[:, 0], kind="stable")
+    ints, flts = ints[order], flts[order]
+
+    def build():
+        ids = ints[:, 1]
+        with grain_lines(ids, lambda row: int(ints[row, 3]), path, part.atoms_line):
+            return Packing(flts[:, :3], flts[:, 3], box=part.box, ids=ids, types=ints[:, 2], source=str(path),
+                           **part.options)
+
+    local = collective(comm, build)
+    glob = ints[:, 0].copy()
+    return Piece(local, glob, slab_owner(cuts, local.positions[:, a]), cuts, halo, a, rank, part.n_atoms,
+                 (r_lo, r_hi), part.bytes_read)
+
+
+def read_piece(path, comm, axis="z", frame: int = -1, max_overlap=None) -> Piece:
+    """This rank's :class:`Piece` of a packing file; every rank of ``comm`` calls it.
+
+    A LAMMPS text dump is read in parts (:func:`netheat.io.dump_parts.read_dump_part`): each rank parses
+    1/size of the atom table and keeps only its slab and halo, so no rank holds the whole packing. Other formats
+    are read whole by every rank (:func:`netheat.read_packing`), then cut (:func:`piece_from_packing`). The
+    errors are the serial reader's, on every rank.
+
+    Examples
+    --------
+    >>> import tempfile, os, netheat as nh
+    >>> from netheat._mpi import SelfComm
+    >>> p = nh.write_packing(nh.gallery.simple_cubic((2, 2, 3), 1e-3), os.path.join(tempfile.mkdtemp(), "c.dump"))
+    >>> read_piece(p, SelfComm()).describe()
+    'Packing(n_grains=12, container=box, periodic=fff, walls=0, r=[0.001, 0.001] m)'
+    """
+    fmt = collective(comm, sniff_format, path)
+    if fmt == "dump":
+        part = read_dump_part(path, comm, frame=frame, max_overlap=max_overlap)
+        return piece_from_part(comm, part, axis)
+    pk = collective(comm, read_packing, path, frame=frame, max_overlap=max_overlap)
+    return collective(comm, piece_from_packing, comm, pk, axis)
 
 
 def take_units(units: Units, k) -> Units:
@@ -171,7 +382,7 @@ def take_conductances(cond: Conductances, k, m: int) -> Conductances:
 
 @dataclass(frozen=True, eq=False)
 class LocalScene:
-    """One rank's share: its sub-packing, the units it needs and which of them it owns.
+    """One rank's share: its piece, the units it needs and which of them it owns.
 
     ``glob[l]`` is the global index of local grain l; ``units`` are the units with an owned grain (local grain
     indices), ``owned`` marks the ones this rank counts, ``cond`` their conductances.
@@ -185,45 +396,52 @@ class LocalScene:
     owned: np.ndarray
     cond: Conductances
     caught: list = field(default_factory=list)
-    seconds: dict = field(default_factory=dict)  # 'units' (sub-packing and find_units), 'conductances'
+    seconds: dict = field(default_factory=dict)  # 'units' (find_units), 'conductances'
 
 
-def local_scene(packing: Packing, slabs: Slabs, rank: int, walls: ThermalWalls, model: ContactModel) -> LocalScene:
-    """Sub-packing, units and conductances of one rank (no communication).
+def piece_walls(comm, piece: Piece, walls: str = "box") -> ThermalWalls:
+    """The thermal walls of the whole packing (tangent walls at its outermost grain surfaces, found across
+    ranks), checked against this rank's grains as :func:`netheat.contact_units.thermal_walls` checks them."""
+    a = piece.axis
+    extent = None
+    if walls == "tangent":
+        own = piece.is_owned
+        z, r = piece.packing.positions[own, a], piece.packing.radii[own]
+        extent = (allreduce(comm, float(np.min(z - r)) if z.size else np.inf, "min"),
+                  allreduce(comm, float(np.max(z + r)) if z.size else -np.inf, "max"))
+    return collective(comm, thermal_walls, piece.packing, "xyz"[a], walls, extent=extent)
+
+
+def local_scene(piece: Piece, walls: ThermalWalls, model: ContactModel) -> LocalScene:
+    """Units and conductances of one rank's piece (no communication): every unit with an owned grain.
 
     Examples
     --------
     >>> import netheat as nh
+    >>> from netheat._mpi import SelfComm
     >>> from netheat.contact_units import find_units, thermal_walls
     >>> pk = nh.gallery.random_dense(300, seed=2)
     >>> cm = nh.ContactModel(nh.materials.GLASS, nh.Gas.helium())
-    >>> tw = thermal_walls(pk)
-    >>> s = slab_decomposition(pk, 3, tw.axis)
-    >>> parts = [local_scene(pk, s, r, tw, cm) for r in range(3)]
-    >>> sum(int(p.owned.sum()) for p in parts) == find_units(pk).n_units   # every unit counted once
+    >>> sc = local_scene(piece_from_packing(SelfComm(), pk), thermal_walls(pk), cm)
+    >>> int(sc.owned.sum()) == find_units(pk).n_units
     True
     """
     t0 = time.perf_counter()
-    owned_g, halo_g = slabs.grains(packing, rank)
-    glob = np.union1d(owned_g, halo_g)
-    is_owned = slabs.owner[glob] == rank
-    sub = sub_packing(packing, glob, walls)
-    u = find_units(sub, "xyz"[walls.axis], "box")
-    gi = glob[u.i]
-    gg = u.j >= 0
-    gj = np.where(gg, glob[np.maximum(u.j, 0)], -1)
-    own_i = slabs.owner[gi] == rank
-    own_j = gg & (slabs.owner[np.maximum(gj, 0)] == rank)
+    pk = piece.packing
+    is_owned = piece.is_owned
+    u = find_units(pk, "xyz"[walls.axis], walls)
+    own_i = is_owned[u.i]
+    own_j = (u.j >= 0) & is_owned[np.maximum(u.j, 0)]
     need = own_i | own_j
-    # i < j locally is i < j globally (glob is sorted): grain i is the lower-index grain of a pair
+    # i < j locally is i < j globally (the piece is in file order): grain i is the lower-index grain of a pair
     units = take_units(u, need)
     owned = own_i[need]
     t1 = time.perf_counter()
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         cond = conductances(units, model)
-    return LocalScene(rank, glob, is_owned, int(halo_g.size), units, owned, cond, list(caught),
-                      {"units": t1 - t0, "conductances": time.perf_counter() - t1})
+    return LocalScene(piece.rank, piece.glob, is_owned, int(piece.glob.size - np.count_nonzero(is_owned)), units,
+                      owned, cond, list(caught), {"units": t1 - t0, "conductances": time.perf_counter() - t1})
 
 
 def engine_model(packing: Packing, solid, gas: Gas | None = None, model: str = "bob", real_contact_radius=True,
@@ -286,53 +504,17 @@ def _check_one_mpi():
                          field="--engine", value="petsc")
 
 
-def collective(comm, fn, *args, **kwargs):
-    """``fn(*args, **kwargs)`` on every rank, then an agreement: if it raised anywhere, it raises everywhere.
-
-    Rank 0 raises its own exception, else the first failing rank's message as :class:`RankError`; another rank
-    raises its own exception or :class:`PeerError`. Nobody is left waiting in a later collective call.
+def fetch(comm, dest, wanted, mine, values):
+    """Values of the grains ``wanted`` (global indices) from the ranks that own them (``dest``, one per wanted
+    grain); each rank serves ``values[k]`` for its grain ``mine[k]`` (``mine`` sorted). Two all-to-all exchanges.
 
     Examples
     --------
-    >>> import types
-    >>> one = types.SimpleNamespace(rank=0, size=1, allgather=lambda x: [x])   # a one-rank stand-in for mpi4py
-    >>> collective(one, lambda: 42)
-    42
-    >>> collective(one, lambda: 1 / 0)
-    Traceback (most recent call last):
-    ...
-    ZeroDivisionError: division by zero
-    """
-    try:
-        out, failed = fn(*args, **kwargs), None
-    except Exception as exc:  # noqa: BLE001 - every failure must reach the agreement
-        out, failed = None, exc
-    note = None if failed is None else (type(failed).__name__, str(failed), isinstance(failed, NetheatError))
-    notes = comm.allgather(note)
-    bad = [(r, n) for r, n in enumerate(notes) if n is not None]
-    if not bad:
-        return out
-    if failed is not None:
-        raise failed
-    if comm.rank == 0:
-        r, (name, text, ours) = bad[0]
-        raise RankError(text if ours else f"rank {r}: {name}: {text}")
-    raise PeerError(f"rank {bad[0][0]} failed")
-
-
-def fetch(comm, owner, wanted, mine, values):
-    """Values of the grains ``wanted`` (global indices) from the ranks that own them (``owner[g]``); each rank
-    serves ``values[k]`` for its grain ``mine[k]`` (``mine`` sorted). Two all-to-all exchanges.
-
-    Examples
-    --------
-    >>> import types
-    >>> one = types.SimpleNamespace(rank=0, size=1, alltoall=lambda x: x)   # a one-rank stand-in for mpi4py
-    >>> fetch(one, np.zeros(5, np.int64), [4, 1], np.array([0, 1, 2, 3, 4]), np.array([10, 11, 12, 13, 14]))
+    >>> fetch(SelfComm(), [0, 0], [4, 1], np.array([0, 1, 2, 3, 4]), np.array([10, 11, 12, 13, 14]))
     array([14, 11])
     """
     wanted = np.asarray(wanted, np.int64)
-    dest = owner[wanted]
+    dest = np.asarray(dest, np.int64)
     order = np.argsort(dest, kind="stable")
     cuts = np.searchsorted(dest[order], np.arange(comm.size + 1))
     asked = comm.alltoall([wanted[order[cuts[r]:cuts[r + 1]]] for r in range(comm.size)])
@@ -352,7 +534,7 @@ class Floating:
     n_floating: int  # floating grains of the whole packing
 
 
-def floating_grains(comm, scene: LocalScene, slabs: Slabs) -> Floating:
+def floating_grains(comm, scene: LocalScene, piece: Piece) -> Floating:
     """Grains in connected components that touch no wall, as :func:`netheat.network.assembly_plan` finds them,
     over all ranks: each rank labels the components of its own grains and the halo grains they touch through
     conducting units, asks each halo grain's owner for its label, and rank 0 joins the labels (one node per local
@@ -372,8 +554,8 @@ def floating_grains(comm, scene: LocalScene, slabs: Slabs) -> Floating:
     touches[node_of[lab[u.i[walls]]]] = True
     ends = np.union1d(i, j)
     halo = ends[~scene.is_owned[ends]]  # halo grains joined to an owned grain
-    their = fetch(comm, slabs.owner, scene.glob[halo], scene.glob[mine], node_of[lab[mine]])
-    gathered = comm.gather((comps.size, touches, node_of[lab[halo]], slabs.owner[scene.glob[halo]], their), root=0)
+    their = fetch(comm, piece.owner[halo], scene.glob[halo], scene.glob[mine], node_of[lab[mine]])
+    gathered = comm.gather((comps.size, touches, node_of[lab[halo]], piece.owner[halo], their), root=0)
     if comm.rank == 0:
         sizes = np.array([g[0] for g in gathered], np.int64)
         off = np.concatenate([[0], np.cumsum(sizes)])
@@ -394,7 +576,7 @@ def floating_grains(comm, scene: LocalScene, slabs: Slabs) -> Floating:
     local = np.zeros(n_sub, bool)
     relevant = np.union1d(mine, halo)
     local[relevant] = float_mine[node_of[lab[relevant]]]
-    n_floating = comm.allreduce(int(np.count_nonzero(local[mine])))
+    n_floating = allreduce(comm, int(np.count_nonzero(local[mine])))
     return Floating(local, n_clusters, n_floating)
 
 
@@ -520,7 +702,7 @@ def _petsc_solve(rows, cols, vals, n_loc, n_glob, rhs, x0, pc_name, tol, maxiter
     return theta, stats
 
 
-def distributed_conductivity(packing: Packing, model: ContactModel, axis="z", walls: str = "box",
+def distributed_conductivity(packing, model: ContactModel, axis="z", walls: str = "box",
                              delta_T: float = 1.0, solver: str = "auto", tol: float | None = None,
                              balance_tol: float | None = None, bin_width: float | None = None, comm=None,
                              maxiter: int = 10000) -> DistributedResult:
@@ -528,8 +710,9 @@ def distributed_conductivity(packing: Packing, model: ContactModel, axis="z", wa
     :func:`netheat.keff.walled_conductivity`, with CG preconditioned as ``solver`` maps in
     :data:`PRECONDITIONERS` ('auto' and 'rs': hypre BoomerAMG; 'sa': GAMG; 'jacobi-cg': Jacobi).
 
-    Every rank must call it with the same packing and arguments (``mpiexec -n N``); every rank returns the same
-    global figures. Errors are raised on every rank (:func:`collective`).
+    ``packing`` is this rank's :class:`Piece` (:func:`read_piece`: no rank holds the whole packing), or a
+    Packing that every rank holds whole. Every rank must call it with the same arguments (``mpiexec -n N``);
+    every rank returns the same global figures. Errors are raised on every rank (:func:`collective`).
 
     Examples
     --------
@@ -557,15 +740,19 @@ def distributed_conductivity(packing: Packing, model: ContactModel, axis="z", wa
         if model.radiation:
             raise InputError("--engine petsc does not do radiation yet (its links reach beyond the halo)",
                              field="radiation", value=True)
-        tw = thermal_walls(packing, axis, walls)
-        slabs = slab_decomposition(packing, size, tw.axis)
-        return tw, slabs, local_scene(packing, slabs, rank, tw, model)
+        if isinstance(packing, Piece) and packing.axis != axis_index(axis):
+            raise InputError(f"the piece is cut along {'xyz'[packing.axis]}, the heat axis is {axis}: read it with "
+                             f"axis={axis!r}", field="axis", value=axis)
 
-    tw, slabs, scene = collective(comm, setup)
+    collective(comm, setup)
+    piece = packing if isinstance(packing, Piece) else collective(comm, piece_from_packing, comm, packing, axis)
+    tw = piece_walls(comm, piece, walls)
+    scene = collective(comm, local_scene, piece, tw, model)
+    pk = piece.packing
     t1 = time.perf_counter()
-    timings["units"] = t1 - t0 - scene.seconds["conductances"]  # decomposition, sub-packing, find_units
+    timings["units"] = t1 - t0 - scene.seconds["conductances"]  # decomposition, find_units
     timings["conductances"] = scene.seconds["conductances"]
-    fl = collective(comm, floating_grains, comm, scene, slabs)
+    fl = collective(comm, floating_grains, comm, scene, piece)
     t2 = time.perf_counter()
     timings["components"] = t2 - t1
 
@@ -584,7 +771,7 @@ def distributed_conductivity(packing: Packing, model: ContactModel, axis="z", wa
         gg = np.flatnonzero((u.wall < 0) & conducting & ~fl.local[u.i])
         ends = np.union1d(u.i[gg], u.j[gg])
         halo = ends[~scene.is_owned[ends]]
-        row[halo] = fetch(comm, slabs.owner, glob[halo], glob[mine], row[mine])
+        row[halo] = fetch(comm, piece.owner[halo], glob[halo], glob[mine], row[mine])
         return n_loc, int(sum(counts)), start, row, gg
 
     n_loc, n_glob, start, row, gg = collective(comm, numbering)
@@ -602,11 +789,11 @@ def distributed_conductivity(packing: Packing, model: ContactModel, axis="z", wa
         rows = np.concatenate([a[own_a] - start, b[own_b] - start, np.arange(n_loc)])
         cols = np.concatenate([b[own_a], a[own_b], start + np.arange(n_loc)])
         vals = np.concatenate([-Ge[own_a], -Ge[own_b], diag])
-        hot_ok = comm.allreduce(bool(np.any(hot)), op=_lor())
-        cold_ok = comm.allreduce(bool(np.any(~hot)), op=_lor())
+        hot_ok = allreduce(comm, bool(np.any(hot)), "lor")
+        cold_ok = allreduce(comm, bool(np.any(~hot)), "lor")
         if n_glob == 0 or not (hot_ok and cold_ok):
             raise SolverError(
-                f"no conducting path joins the hot and cold walls ({fl.n_floating} of {packing.n_grains} grains "
+                f"no conducting path joins the hot and cold walls ({fl.n_floating} of {piece.n_grains} grains "
                 f"float, hot wall reached: {bool(hot_ok)}, cold wall reached: {bool(cold_ok)}); keff = 0 for this "
                 "scene (in vacuum only overlapping contacts conduct)", solver=f"petsc:cg+{PRECONDITIONERS[solver]}")
         return rows, cols, vals, g_hot
@@ -616,7 +803,7 @@ def distributed_conductivity(packing: Packing, model: ContactModel, axis="z", wa
     timings["assembly"] = t3 - t2
     tol = DEFAULT_TOL if tol is None else float(tol)
     active_mine = mine[row[mine] >= 0]
-    theta0 = linear_start(packing.positions[glob[active_mine], tw.axis], tw)
+    theta0 = linear_start(pk.positions[active_mine, tw.axis], tw)
     theta, stats = collective(comm, _petsc_solve, rows, cols, vals, n_loc, n_glob, g_hot, theta0,
                               PRECONDITIONERS[solver], tol, maxiter)
     t4 = time.perf_counter()
@@ -631,117 +818,142 @@ def distributed_conductivity(packing: Packing, model: ContactModel, axis="z", wa
         T[mine] = T_cold + delta_T * th_mine
         ends = np.union1d(u.i, u.j[u.j >= 0])
         halo = ends[~scene.is_owned[ends]]
-        T[halo] = fetch(comm, slabs.owner, glob[halo], glob[mine], T[mine])
+        T[halo] = fetch(comm, piece.owner[halo], glob[halo], glob[mine], T[mine])
         own = np.flatnonzero(scene.owned)
         ou, oc = take_units(u, own), take_conductances(scene.cond, own, u.n_units)
         q = unit_heat(ou, oc.G, T, T_cold, T_hot)
-        Q_in = comm.allreduce(float(-np.sum(q[ou.wall == HOT])))
-        Q_out = comm.allreduce(float(np.sum(q[ou.wall == COLD])))
+        Q_in = allreduce(comm, float(-np.sum(q[ou.wall == HOT])))
+        Q_out = allreduce(comm, float(np.sum(q[ou.wall == COLD])))
         imbalance = abs(Q_in - Q_out) / abs(Q_in) if Q_in != 0 else float("inf")
         btol = max(1e-6, 1e2 * tol) if balance_tol is None else balance_tol
         if not imbalance <= btol:
             raise SolverError(f"energy balance failed: |Q_in - Q_out| / Q_in = {imbalance:.3e} > {btol:g}",
                               residual=stats["residual"], energy_imbalance=imbalance, iterations=stats["iterations"],
                               solver=stats["solver"])
-        area = packing.cross_section(tw.axis)
+        area = pk.cross_section(tw.axis)
         keff_in = Q_in * tw.length / (area * delta_T)  # [2-16] (M25)
-        gathered = comm.gather((glob[mine], T[mine]), root=0)
-        slope = float("nan")
-        if rank == 0:
-            T_all = np.full(packing.n_grains, np.nan)
-            for g, t in gathered:
-                T_all[g] = t
-            w = float(np.mean(2.0 * packing.radii)) if bin_width is None else float(bin_width)
-            slope = gradient_fit(packing.positions[:, tw.axis], T_all, w, tw.cold)[0]
-        slope = comm.bcast(slope, root=0)
+        w = allreduce(comm, float(np.sum(2.0 * pk.radii[mine]))) / piece.n_grains if bin_width is None \
+            else float(bin_width)
+        slope = distributed_gradient_fit(comm, pk.positions[mine, tw.axis], T[mine], w, tw.cold)
         keff_grad = Q_in / (area * slope) if slope > 0 else float("nan")  # [2-17] (M26)
         return T[mine], q, ou, oc, Q_in, Q_out, imbalance, area, keff_in, slope, keff_grad
 
     T_mine, q, ou, oc, Q_in, Q_out, imbalance, area, keff_in, slope, keff_grad = collective(comm, analysis)
-    counts, caught = collective(comm, _global_counts, comm, packing, scene, fl, ou, oc, q)
+    counts, caught = collective(comm, _global_counts, comm, piece, scene, fl, ou, oc, q)
+    est = _radiation_estimate(comm, piece, model)
     t5 = time.perf_counter()
     timings["analysis"] = t5 - t4
-    timings = {k: comm.allreduce(v, op=_max()) for k, v in timings.items()}
+    timings = {k: allreduce(comm, v, "max") for k, v in timings.items()}
     n_owned = comm.allgather(int(mine.size))
     n_halo = comm.allgather(scene.n_halo)
     mem = comm.allgather(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0)
+    z_own = pk.positions[mine, tw.axis]
+    ranges = comm.allgather([float(z_own.min()), float(z_own.max())] if z_own.size else [None, None])
     engine = {"ranks": size, "halo_fraction": float(sum(n_halo)) / float(sum(n_owned)), "owned_grains": n_owned,
               "halo_grains": n_halo, "peak_memory_mb": [round(m, 1) for m in mem],
-              "slabs": [[float(a), float(b)] for a, b in zip(slabs.lo, slabs.hi)], "halo_width": slabs.halo,
+              "table_bytes_read": comm.allgather(int(piece.bytes_read)),
+              "slabs": ranges, "slab_cuts": piece.cuts.tolist(), "halo_width": piece.halo,
               "preconditioner": stats["preconditioner"], "ksp_reason": stats["ksp_reason"],
               "row_order": "by rank (slab), then file order"}
     if rank == 0:
         with warnings.catch_warnings(record=True) as late:
             warnings.simplefilter("always")
-            warn_if_radiation_matters(packing, model, keff_in)
+            warn_if_radiation_matters(None, model, keff_in, estimate=est)
         caught = caught + [str(w.message) for w in late]
     return DistributedResult(keff_in, keff_grad, Q_in, Q_out, imbalance, slope, tw.axis, tw.length, area, delta_T,
-                             model, counts, stats, engine, packing, glob[mine], T_mine, time.perf_counter() - t0,
+                             model, counts, stats, engine, pk, glob[mine], T_mine, time.perf_counter() - t0,
                              timings, caught)
 
 
-def _lor():
-    from mpi4py import MPI
-    return MPI.LOR
+def distributed_gradient_fit(comm, z, T, bin_width: float, lo: float) -> float:
+    """(M26) :func:`netheat.keff.gradient_fit` over the grains of all ranks (each passes its own): the bin sums
+    are added across ranks, then every rank fits the same bin means. The slope [K/m] (NaN with fewer than two
+    occupied bins).
+
+    Examples
+    --------
+    >>> z = np.array([0.5, 0.6, 1.5, 2.5])
+    >>> round(distributed_gradient_fit(SelfComm(), z, 2 * z, 1.0, 0.0), 12)
+    2.0
+    """
+    z, T = np.asarray(z, np.float64), np.asarray(T, np.float64)
+    ok = np.isfinite(T)
+    z, T = z[ok], T[ok]
+    k = np.floor((z - lo) / bin_width).astype(np.int64)
+    k_lo = allreduce(comm, int(k.min()) if k.size else np.iinfo(np.int64).max, "min")
+    k_hi = allreduce(comm, int(k.max()) if k.size else np.iinfo(np.int64).min, "max")
+    if k_hi < k_lo:
+        return float("nan")
+    nb = k_hi - k_lo + 1
+    k -= k_lo
+    sums = allreduce(comm, np.stack([np.bincount(k, minlength=nb).astype(np.float64),
+                                     np.bincount(k, z, nb), np.bincount(k, T, nb)]))
+    cnt = sums[0]
+    occ = cnt > 0
+    zm, Tm = (sums[1] / np.maximum(cnt, 1))[occ], (sums[2] / np.maximum(cnt, 1))[occ]
+    slope = float(np.polyfit(zm, Tm, 1)[0]) if zm.size >= 2 else float("nan")
+    return comm.bcast(slope, root=0)  # one value on every rank, whatever the reductions' rounding
 
 
-def _max():
-    from mpi4py import MPI
-    return MPI.MAX
+def _radiation_estimate(comm, piece: Piece, model: ContactModel):
+    """(M46) of the whole packing from the ranks' owned grains (None where no warning can be due)."""
+    if model.radiation or not has_emissivity(model.solid):
+        return None
+    own = piece.is_owned
+    r = piece.packing.radii[own]
+    eps = grain_emissivity(model, piece.packing.types[own])
+    s = allreduce(comm, np.array([np.sum(eps * r ** 2), np.sum(r ** 2), np.sum(2.0 * r)]))
+    return damkoehler_kr(model.gas.temperature, s[2] / piece.n_grains, s[0] / s[1])
 
 
-def _min():
-    from mpi4py import MPI
-    return MPI.MIN
-
-
-def _global_counts(comm, packing, scene: LocalScene, fl: Floating, ou: Units, oc: Conductances, q):
+def _global_counts(comm, piece: Piece, scene: LocalScene, fl: Floating, ou: Units, oc: Conductances, q):
     """The counts, pathway shares and lambda median of the whole scene from each rank's owned units, and the
     warnings of the conductances (the alpha-range one counted over the whole scene, as the serial path words it)."""
     gg = ou.wall < 0
     con = ou.contacting
     local = np.array([ou.n_units, np.count_nonzero(gg & con), np.count_nonzero(gg & ~con),
                       np.count_nonzero(~gg)], np.int64)
-    n_units, n_contacts, n_gaps, n_wall = (int(v) for v in comm.allreduce(local))
+    n_units, n_contacts, n_gaps, n_wall = (int(v) for v in allreduce(comm, local))
     lam = oc.lam
     outside = (lam < ALPHA_LAMBDA_RANGE[0]) | (lam > ALPHA_LAMBDA_RANGE[1])
     n_out = int(np.count_nonzero(outside & (oc.H_cont > 0))) if scene.cond.n_alpha_clamped else 0
-    n_alpha = comm.allreduce(n_out)
+    n_alpha = allreduce(comm, n_out)
     # heat shares: each rank's shares of its own units' heat, weighted by that heat
     total = float(np.sum(np.abs(q)))
     shares = pathway_shares(types.SimpleNamespace(units=ou, conductance=oc, unit_heat=q))
-    summed = {k: comm.allreduce(v * total) for k, v in shares.items()}
-    total = comm.allreduce(total)
+    summed = {k: allreduce(comm, v * total) for k, v in shares.items()}
+    total = allreduce(comm, total)
     pathways = ({k: v / total for k, v in summed.items()} if total != 0 else {k: 0.0 for k in summed})
     if not np.isfinite(total):
         pathways = {k: float("nan") for k in summed}
     mine = np.flatnonzero(scene.is_owned)
-    floating_mine = scene.glob[mine[fl.local[mine]]][:50]
-    fin = lam[np.isfinite(lam)]
-    lam_lo = comm.allreduce(float(lam.min()) if lam.size else np.inf, op=_min())
-    lam_hi = comm.allreduce(float(lam.max()) if lam.size else -np.inf, op=_max())
-    gathered = comm.gather((fin, floating_mine), root=0)
+    fm = mine[fl.local[mine]][:50]  # the first 50 floating grains of this rank, in file order
+    lam_lo = allreduce(comm, float(lam.min()) if lam.size else np.inf, "min")
+    lam_hi = allreduce(comm, float(lam.max()) if lam.size else -np.inf, "max")
+    median = distributed_median(comm, lam[np.isfinite(lam)])
+    gathered = comm.gather((scene.glob[fm], piece.packing.ids[fm]), root=0)
     notes = comm.gather([str(w.message) for w in scene.caught if not issubclass(w.category, AlphaRangeWarning)],
                         root=0)
-    alpha_warned = comm.allreduce(any(issubclass(w.category, AlphaRangeWarning) for w in scene.caught), op=_lor())
-    median, ids, caught = None, [], []
+    alpha_warned = allreduce(comm, any(issubclass(w.category, AlphaRangeWarning) for w in scene.caught), "lor")
+    ids, caught = [], []
     if comm.rank == 0:
-        lams = np.concatenate([g[0] for g in gathered])
-        median = float(np.median(lams)) if lams.size else None
-        ids = packing.ids[np.sort(np.concatenate([g[1] for g in gathered]))[:50]].tolist()
+        g = np.concatenate([x[0] for x in gathered])
+        ids = np.concatenate([x[1] for x in gathered])[np.argsort(g, kind="stable")][:50].tolist()
         if alpha_warned and n_alpha:
             caught.append(f"{n_alpha} of {n_units} units have lambda outside the alpha fit's calibrated range "
                           f"[{ALPHA_LAMBDA_RANGE[0]:g}, {ALPHA_LAMBDA_RANGE[1]:g}] (lambda from {lam_lo:.3g} to "
                           f"{lam_hi:.3g}); alpha uses lambda clipped to that range, capped at 1")
         for msgs in notes:
             caught += [m for m in msgs if m not in caught]
-    median, ids = comm.bcast((median, ids), root=0)
-    counts = {"n_grains": packing.n_grains, "n_units": n_units, "n_contacts": n_contacts, "n_gaps": n_gaps,
+    ids = comm.bcast(ids, root=0)
+    counts = {"n_grains": piece.n_grains, "n_units": n_units, "n_contacts": n_contacts, "n_gaps": n_gaps,
               "n_wall_units": n_wall, "n_floating": fl.n_floating, "n_floating_clusters": fl.n_clusters,
               "floating_ids": ids, "n_alpha_clamped": n_alpha, "lambda_median": median, "pathways": pathways}
     return counts, caught
 
 
-__all__ = ["distributed_conductivity", "DistributedResult", "slab_decomposition", "Slabs", "sub_packing",
-           "local_scene", "LocalScene", "take_units", "take_conductances", "floating_grains", "Floating",
-           "engine_model", "petsc_world", "collective", "fetch", "RankError", "PeerError", "PRECONDITIONERS"]
+__all__ = ["distributed_conductivity", "DistributedResult", "read_piece", "Piece", "piece_from_packing",
+           "piece_from_part", "piece_walls", "slab_cuts", "slab_owner", "slab_reach", "halo_width", "kth_smallest",
+           "distributed_median", "distributed_gradient_fit", "local_scene", "LocalScene", "take_units",
+           "take_conductances", "floating_grains", "Floating", "engine_model", "petsc_world", "collective", "fetch",
+           "RankError", "PeerError", "SelfComm", "PRECONDITIONERS"]

@@ -386,7 +386,19 @@ def damkoehler_estimate(packing, model) -> float:
     area = packing.radii ** 2
     e = float(np.sum(eps * area) / np.sum(area))
     d = float(np.mean(2.0 * packing.radii))
-    return 4.0 * SIGMA * model.gas.temperature ** 3 * d * e / (2.0 - e) if e > 0 else 0.0
+    return damkoehler_kr(model.gas.temperature, d, e)
+
+
+def damkoehler_kr(T: float, d: float, eps: float) -> float:
+    """(M46) k_r = 4 sigma T^3 d eps / (2 - eps) [W/m/K] at temperature T [K], grain diameter d [m] and
+    emissivity eps (0 where eps = 0).
+
+    Examples
+    --------
+    >>> round(damkoehler_kr(773.15, 4e-4, 0.8), 5)
+    0.02795
+    """
+    return 4.0 * SIGMA * T ** 3 * d * eps / (2.0 - eps) if eps > 0 else 0.0
 
 
 def breitbach_barthels(phi: float, eps: float, lam_s: float = float("inf")) -> float:
@@ -406,12 +418,13 @@ def breitbach_barthels(phi: float, eps: float, lam_s: float = float("inf")) -> f
                  / (1 + 1 / ((2 / eps - 1) * lam_s)))
 
 
-def warn_if_radiation_matters(packing, model, keff: float, threshold: float = 0.01) -> None:
+def warn_if_radiation_matters(packing, model, keff: float, threshold: float = 0.01, estimate=None) -> None:
     """RadiationNeglectedWarning when radiation is off but its continuum estimate (M46) exceeds ``threshold``
-    of keff (only where every solid has an emissivity)."""
+    of keff (only where every solid has an emissivity). ``estimate``: that estimate [W/m/K] where the caller has
+    it (a distributed packing), else :func:`damkoehler_estimate` of ``packing``."""
     if model.radiation or not has_emissivity(model.solid) or not keff > 0:
         return
-    est = damkoehler_estimate(packing, model)
+    est = damkoehler_estimate(packing, model) if estimate is None else float(estimate)
     if est > threshold * keff:
         warnings.warn(f"radiation is off (the paper's model), but at {model.gas.temperature:g} K its continuum "
                       f"estimate 4 sigma T^3 d eps/(2 - eps) = {est:.3g} W/m/K is {est / keff:.1%} of keff; pass "

@@ -16,7 +16,7 @@ ROOT = Path(__file__).resolve().parent.parent / "netheat"
 
 #: Rank of each module or package (a submodule takes its package's rank unless listed itself).
 RANK = {
-    "netheat.errors": 0, "netheat._util": 0, "netheat._version": 0,
+    "netheat.errors": 0, "netheat._util": 0, "netheat._version": 0, "netheat._mpi": 0,
     "netheat.packing": 1, "netheat.materials": 1, "netheat.hertz": 1,
     "netheat.io": 2, "netheat.gallery": 2,
     "netheat.microstructure": 3, "netheat.plot": 3,

@@ -68,12 +68,19 @@ def close(a, b, rtol=RTOL):
     return abs(a - b) <= rtol * abs(b)
 
 
-@pytest.mark.parametrize("ranks", [1, 2])
-def test_keff_equals_serial(bed, ranks):
+@pytest.mark.parametrize("ranks", [1, 2, 3])
+def test_keff_equals_serial(bed, ranks, capsys):
     rc, out, err = run_mpi(ranks, bed, "--json")
     assert rc == 0, err
     d = json.loads(out)
     ref = serial(bed)
+    assert main(["keff", str(bed), "--json"]) == 0
+    assert d["warnings"] == json.loads(capsys.readouterr().out)["warnings"]
+    # each rank parsed its own part of the file and holds its slab and halo only
+    table = bed.read_bytes().split(b"ITEM: ATOMS", 1)[1].split(b"\n", 1)[1]
+    assert sum(d["table_bytes_read"]) == len(table)
+    held = [a + b for a, b in zip(d["owned_grains"], d["halo_grains"])]
+    assert sum(d["owned_grains"]) == d["n_grains"] and (ranks < 3 or max(held) < d["n_grains"])
     assert close(d["keff_inflow"], ref.keff_inflow), (d["keff_inflow"], ref.keff_inflow)
     assert close(d["keff_gradient"], ref.keff_gradient), (d["keff_gradient"], ref.keff_gradient)
     # the energy balance of the distributed solve, and the heat itself

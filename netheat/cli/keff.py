@@ -10,7 +10,7 @@ from ..io import atomic_write_text, check_writable, read_packing
 from ..io.grains import format_csv
 from ..microstructure import structure
 from .._util import mpi_rank
-from ..distributed import collective, distributed_conductivity, engine_model, petsc_world
+from ..distributed import collective, distributed_conductivity, engine_model, petsc_world, read_piece
 from ..errors import InputError, NetheatError
 from ..pipeline import effective_conductivity, sweep
 from ._common import add_engine_argument, add_max_overlap_argument, add_physics_arguments, integer, physics
@@ -121,10 +121,11 @@ def _keff_petsc(args):
     t0 = time.perf_counter()
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
-        pk = collective(comm, read_packing, args.packing, frame=args.frame, max_overlap=args.max_overlap)
+        piece = read_piece(args.packing, comm, axis=args.axis, frame=args.frame, max_overlap=args.max_overlap)
     t_read = time.perf_counter() - t0
-    cm = collective(comm, engine_model, pk, solid, gases[0], args.model, smoluchowski=not args.no_smoluchowski)
-    res = distributed_conductivity(pk, cm, axis=args.axis, walls=args.walls,
+    cm = collective(comm, engine_model, piece.packing, solid, gases[0], args.model,
+                    smoluchowski=not args.no_smoluchowski)
+    res = distributed_conductivity(piece, cm, axis=args.axis, walls=args.walls,
                                    delta_T=1.0 if args.delta_t is None else args.delta_t, solver=args.solver,
                                    tol=args.tol, comm=comm)
     res.seconds += t_read
@@ -134,7 +135,7 @@ def _keff_petsc(args):
     out["packing"] = str(args.packing)
     if args.json:
         return out, ""
-    text = f"{args.packing}: {pk!r}\n" + res.summary() + "".join(f"\nwarning: {w}" for w in out["warnings"])
+    text = f"{args.packing}: {piece.describe()}\n" + res.summary() + "".join(f"\nwarning: {w}" for w in out["warnings"])
     return out, text
 
 

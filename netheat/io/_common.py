@@ -116,6 +116,51 @@ def data_signature(data: bytes) -> dict:
     return {"bytes": len(data), "crc32": zlib.crc32(data)}
 
 
+def _gf2_times(mat, vec: int) -> int:
+    s, k = 0, 0
+    while vec:
+        if vec & 1:
+            s ^= mat[k]
+        vec >>= 1
+        k += 1
+    return s
+
+
+def _gf2_square(mat) -> list:
+    return [_gf2_times(mat, m) for m in mat]
+
+
+def crc32_combine(crc1: int, crc2: int, len2: int) -> int:
+    """The CRC-32 of the bytes A + B from crc32(A), crc32(B) and len(B) (zlib's crc32_combine): ranks that each
+    read one part of a file agree on the file's signature without one rank reading it all.
+
+    Examples
+    --------
+    >>> a, b = b"ITEM: TIMESTEP ", b"ITEM: NUMBER OF ATOMS"
+    >>> crc32_combine(zlib.crc32(a), zlib.crc32(b), len(b)) == zlib.crc32(a + b)
+    True
+    """
+    if len2 <= 0:
+        return crc1
+    odd = [0xEDB88320] + [1 << k for k in range(31)]  # the operator of one zero bit
+    even = _gf2_square(odd)  # two zero bits
+    odd = _gf2_square(even)  # four zero bits
+    while True:  # apply len2 zero bytes to crc1, one bit of len2 at a time
+        even = _gf2_square(odd)
+        if len2 & 1:
+            crc1 = _gf2_times(even, crc1)
+        len2 >>= 1
+        if not len2:
+            break
+        odd = _gf2_square(even)
+        if len2 & 1:
+            crc1 = _gf2_times(odd, crc1)
+        len2 >>= 1
+        if not len2:
+            break
+    return crc1 ^ crc2
+
+
 def sidecar_dict(packing, data: bytes | None = None) -> dict:
     """What the sidecar stores: everything a packing file format cannot hold, and the signature of ``data``."""
     c = packing.container
@@ -274,7 +319,7 @@ def _parse_sidecar(d, sp) -> dict:
     return out
 
 
-def read_sidecar(path, data: bytes | None = None) -> dict | None:
+def read_sidecar(path, data: bytes | None = None, signature: dict | None = None) -> dict | None:
     """Read and validate ``PATH.json`` if it exists: container, walls, periodic flags, metadata (or None).
 
     Parameters
@@ -283,6 +328,9 @@ def read_sidecar(path, data: bytes | None = None) -> dict | None:
         The packing file (not the sidecar).
     data : bytes, optional
         The packing file's bytes: if the sidecar records a signature, it must match them.
+    signature : dict, optional
+        Instead of ``data``, their :func:`data_signature` (``{'bytes', 'crc32'}``), e.g. combined from the parts
+        that several ranks read.
 
     Raises
     ------
@@ -305,10 +353,11 @@ def read_sidecar(path, data: bytes | None = None) -> dict | None:
     except RecursionError:
         raise InputError("the packing sidecar nests too deeply", field="sidecar", path=sp) from None
     out = _parse_sidecar(d, sp)
-    if data is not None and out["data"] is not None and out["data"] != data_signature(data):
+    sig = data_signature(data) if data is not None else signature
+    if sig is not None and out["data"] is not None and out["data"] != sig:
         raise InputError(f"{sp.name} was written for another version of {Path(path).name} (recorded "
-                         f"{out['data']['bytes']} bytes, CRC-32 {out['data']['crc32']}; the file has {len(data)} "
-                         f"bytes, CRC-32 {zlib.crc32(data)}): an interrupted write or an edit. Rewrite the packing "
+                         f"{out['data']['bytes']} bytes, CRC-32 {out['data']['crc32']}; the file has {sig['bytes']} "
+                         f"bytes, CRC-32 {sig['crc32']}): an interrupted write or an edit. Rewrite the packing "
                          "with netheat.write_packing, or read the file alone with sidecar=False",
                          field="sidecar", value=out["data"], path=sp)
     return out

@@ -40,7 +40,7 @@ def _token_ok(tok: str, kind: str) -> bool:
 
 
 def parse_table(lines, names, *, path, first_line: int, where: str, expected_rows: int | None = None,
-                rows_are: str = "rows") -> dict:
+                rows_are: str = "rows", first_row: int = 0) -> dict:
     """Parse rows of whitespace-separated values into one array per column.
 
     Parameters
@@ -60,6 +60,8 @@ def parse_table(lines, names, *, path, first_line: int, where: str, expected_row
         The number of rows the header promises.
     rows_are : str
         What a row is, for messages (e.g. ``"atoms"``).
+    first_row : int
+        Rows of the table before ``lines[0]`` (a part of a longer table): messages count rows from there.
 
     Returns
     -------
@@ -96,7 +98,7 @@ def parse_table(lines, names, *, path, first_line: int, where: str, expected_row
         rec = np.loadtxt(lines, dtype=dtype, comments=None, ndmin=1) if any(ln.strip() for ln in lines) \
             else np.zeros(0, dtype)
     except (ValueError, OverflowError) as exc:
-        _locate(lines, names, kinds, path, first_line, where)
+        _locate(lines, names, kinds, path, first_line, where, first_row)
         raise InputError(f"{where}: {exc}", field="table", path=path, line=first_line) from None
     out = {n: np.ascontiguousarray(rec[f"c{k}"]) for k, n in enumerate(names) if kinds[k] != "str"}
     if expected_rows is not None and rec.shape[0] != expected_rows:
@@ -109,7 +111,7 @@ def parse_table(lines, names, *, path, first_line: int, where: str, expected_row
         bad = np.flatnonzero(out[n] < 1)
         if bad.size:
             k = int(bad[0])
-            raise InputError(f"{where}, row {k + 1}: column {names.index(n) + 1} ({n}) must be a positive "
+            raise InputError(f"{where}, row {first_row + k + 1}: column {names.index(n) + 1} ({n}) must be a positive "
                              f"integer, got {int(out[n][k])}", field=n, value=int(out[n][k]), path=path,
                              line=row_line(lines, k, first_line))
     return out
@@ -126,9 +128,9 @@ def row_line(lines, row: int, first_line: int) -> int:
     return first_line + len(lines)
 
 
-def _locate(lines, names, kinds, path, first_line, where):
+def _locate(lines, names, kinds, path, first_line, where, first_row=0):
     """Raise an InputError at the first line that the strict per-token rules refuse (if any)."""
-    row = 0
+    row = first_row
     for idx, ln in enumerate(lines):
         toks = ln.split()
         if not toks:

@@ -78,8 +78,13 @@ def _items(text: str) -> list:
 def _frames(text: str, path) -> list:
     """Group the ITEM sections into frames: dicts name -> _Item (a frame starts at TIMESTEP, or at the UNITS or
     TIME item before it)."""
+    return _group_frames(_items(text), path)
+
+
+def _group_frames(items, path) -> list:
+    """The frames of a dump from its ITEM sections in file order (:func:`_frames`)."""
     frames = []
-    for it in _items(text):
+    for it in items:
         if it.name not in _FRAME_ITEMS + ("UNITS", "TIME"):
             raise InputError(f"ITEM: {it.name} {' '.join(it.args)} is not an item of a per-atom dump (expected one "
                              f"of TIMESTEP, NUMBER OF ATOMS, BOX BOUNDS, ATOMS, UNITS, TIME)", field="ITEM",
@@ -118,7 +123,33 @@ def _header_int(text, it, path, fno, minimum):
 
 
 def _parse_frame(text: str, frame: dict, path, fno: int):
-    """Header and atom table of one frame: (step, bounds (3, 2), periodic, atoms header line, columns)."""
+    """Header and atom table of one frame: (step, bounds (3, 2), periodic, atoms header line, columns, tilt)."""
+    step, n, bounds, periodic, at, tilt = _parse_header(text, frame, path, fno)
+    table = parse_table(text[at.start:at.end].split("\n"), at.args, path=path, first_line=at.line + 1,
+                        where=_atoms_where(fno, step, at), expected_rows=n, rows_are="atoms")
+    return step, bounds, periodic, at, table, tilt
+
+
+def _pick_frame(frames: list, frame, path) -> int:
+    """The index of frame ``frame`` (negative: from the end) among ``frames``."""
+    nf = len(frames)
+    if isinstance(frame, bool) or not isinstance(frame, (int, np.integer)):
+        raise InputError(f"frame must be an integer, got {frame!r}", field="frame", value=str(frame), path=path)
+    k = int(frame) if frame >= 0 else nf + int(frame)
+    if not 0 <= k < nf:
+        last = min(it.line for it in frames[-1].values())
+        raise InputError(f"frame {frame} does not exist; the file has {nf} frame(s), the last starting here",
+                         field="frame", value=int(frame), path=path, line=last)
+    return k
+
+
+def _atoms_where(fno: int, step: int, at: _Item) -> str:
+    return f"frame {fno} (step {step}), ITEM: ATOMS {' '.join(at.args)}"
+
+
+def _parse_header(text, frame: dict, path, fno: int):
+    """The header of one frame: (step, number of atoms, bounds (3, 2), periodic, ATOMS item, tilt). ``text`` is
+    only sliced at the items before ATOMS."""
     missing = [n for n in _FRAME_ITEMS if n not in frame]
     if missing:
         line = max(it.line for it in frame.values())
@@ -158,11 +189,7 @@ def _parse_frame(text: str, frame: dict, path, fno: int):
         bounds[0] -= [min(0.0, xy, xz, xy + xz), max(0.0, xy, xz, xy + xz)]
         bounds[1] -= [min(0.0, yz), max(0.0, yz)]
     periodic = tuple(f == "pp" for f in flags)
-    at = frame["ATOMS"]
-    table = parse_table(text[at.start:at.end].split("\n"), at.args, path=path, first_line=at.line + 1,
-                        where=f"frame {fno} (step {step}), ITEM: ATOMS {' '.join(at.args)}", expected_rows=n,
-                        rows_are="atoms")
-    return step, bounds, periodic, at, table, tuple(tilt)
+    return step, n, bounds, periodic, frame["ATOMS"], tuple(tilt)
 
 
 def _column(table, names, path, what, at: _Item, required=True):
@@ -226,15 +253,18 @@ def read_dump(path, frame: int = -1, max_overlap=None, sidecar: bool = True) -> 
     frames = _frames(text, path)
     if not frames:
         raise InputError("not a LAMMPS dump: no 'ITEM: TIMESTEP' line", field="format", path=path, line=1)
-    nf = len(frames)
-    if isinstance(frame, bool) or not isinstance(frame, (int, np.integer)):
-        raise InputError(f"frame must be an integer, got {frame!r}", field="frame", value=str(frame), path=path)
-    k = int(frame) if frame >= 0 else nf + int(frame)
-    if not 0 <= k < nf:
-        last = min(it.line for it in frames[-1].values())
-        raise InputError(f"frame {frame} does not exist; the file has {nf} frame(s), the last starting here",
-                         field="frame", value=int(frame), path=path, line=last)
+    k = _pick_frame(frames, frame, path)
     step, bounds, periodic, at, table, tilt = _parse_frame(text, frames[k], path, k)
+    ids, types, pos, radii, box = _grains(table, at, bounds, periodic, tilt, path, k, frames[k]["BOX BOUNDS"].line)
+    side = (read_sidecar(path, data=raw) if sidecar else None) or {}
+    kw = _packing_options(side, periodic, frames[k]["BOX BOUNDS"], step, max_overlap, path)
+    body = functools.lru_cache(maxsize=1)(lambda: text[at.start:at.end].split("\n"))
+    with grain_lines(ids, lambda row: row_line(body(), row, at.line + 1), path, at.line):
+        return Packing(pos, radii, box=box, ids=ids, types=types, source=str(path), **kw)
+
+
+def _grains(table, at: _Item, bounds, periodic, tilt, path, k: int, box_line: int):
+    """(ids, types, positions, radii, Box) from the columns of an atoms table (coordinates unscaled)."""
     _, ids = _column(table, ["id"], path, "id", at)
     _, types = _column(table, ["type"], path, "type", at, required=False)
     lo, hi = bounds[:, 0], bounds[:, 1]
@@ -250,7 +280,7 @@ def read_dump(path, frame: int = -1, max_overlap=None, sidecar: bool = True) -> 
         box = Box(lo, hi, periodic, tilt)
     except InputError as exc:
         raise InputError(f"frame {k}: {exc.message}", field="BOX BOUNDS", value=exc.value, path=path,
-                         line=frames[k]["BOX BOUNDS"].line) from None
+                         line=box_line) from None
     if box.triclinic and scaled.any():
         if not scaled.all():
             raise InputError(f"frame {k}: a tilted box needs all three coordinates scaled or none (columns "
@@ -259,10 +289,14 @@ def read_dump(path, frame: int = -1, max_overlap=None, sidecar: bool = True) -> 
     else:
         for a in np.flatnonzero(scaled):
             pos[:, a] = lo[a] + pos[:, a] * (hi[a] - lo[a])
-    side = (read_sidecar(path, data=raw) if sidecar else None) or {}
+    return ids, types, pos, radii, box
+
+
+def _packing_options(side: dict, periodic, box_item: _Item, step: int, max_overlap, path) -> dict:
+    """The Packing keywords a dump's sidecar gives (container, walls, metadata with the timestep, max_overlap)."""
     if side.get("periodic") is not None and tuple(side["periodic"]) != periodic:
         raise InputError(f"the sidecar's periodic flags {side['periodic']} disagree with BOX BOUNDS "
-                         f"{' '.join(frames[k]['BOX BOUNDS'].args)}", field="periodic", value=side["periodic"],
+                         f"{' '.join(box_item.args)}", field="periodic", value=side["periodic"],
                          path=sidecar_path(path))
     kw = {}
     mo = max_overlap if max_overlap is not None else side.get("max_overlap")
@@ -270,10 +304,7 @@ def read_dump(path, frame: int = -1, max_overlap=None, sidecar: bool = True) -> 
         kw["max_overlap"] = mo
     meta = dict(side.get("metadata", {}))
     meta.setdefault("timestep", step)
-    body = functools.lru_cache(maxsize=1)(lambda: text[at.start:at.end].split("\n"))
-    with grain_lines(ids, lambda row: row_line(body(), row, at.line + 1), path, at.line):
-        return Packing(pos, radii, box=box, ids=ids, types=types, container=side.get("container"),
-                       walls=side.get("walls", ()), metadata=meta, source=str(path), **kw)
+    return dict(kw, container=side.get("container"), walls=side.get("walls", ()), metadata=meta)
 
 
 def format_dump(packing, timestep: int = 0, extra: dict | None = None) -> str:

@@ -1,0 +1,116 @@
+"""Collective error handling for code that runs on several MPI ranks (netheat.distributed, netheat.io.dump_parts).
+
+Nothing here imports mpi4py: ``comm`` is any object with mpi4py's lower-case methods (``rank``, ``size``,
+``allgather`` and, where used, ``alltoall``, ``allreduce``, ...). :class:`SelfComm` is the one-rank one.
+"""
+
+from __future__ import annotations
+
+from .errors import NetheatError
+
+
+class RankError(NetheatError):
+    """An error raised on another MPI rank, re-raised on rank 0 with that rank's message."""
+
+
+class PeerError(NetheatError):
+    """Raised on a rank whose own step succeeded while another rank's failed (rank 0 reports that one)."""
+
+
+class SelfComm:
+    """A communicator of one rank with mpi4py's lower-case interface: the distributed code run in one process.
+
+    Examples
+    --------
+    >>> c = SelfComm()
+    >>> c.allgather(3), c.allreduce(4), c.alltoall([5]), c.bcast(6)
+    ([3], 4, [5], 6)
+    """
+
+    rank = 0
+    size = 1
+
+    def allgather(self, x):
+        return [x]
+
+    def gather(self, x, root=0):
+        return [x]
+
+    def alltoall(self, xs):
+        return list(xs)
+
+    def scatter(self, xs, root=0):
+        return xs[0]
+
+    def bcast(self, x, root=0):
+        return x
+
+    def allreduce(self, x, op=None):
+        return x
+
+    def barrier(self):
+        return None
+
+
+def collective(comm, fn, *args, **kwargs):
+    """``fn(*args, **kwargs)`` on every rank, then an agreement: if it raised anywhere, it raises everywhere.
+
+    Rank 0 raises its own exception, else the first failing rank's message as :class:`RankError`; another rank
+    raises its own exception or :class:`PeerError`. Nobody is left waiting in a later collective call.
+
+    Examples
+    --------
+    >>> collective(SelfComm(), lambda: 42)
+    42
+    >>> collective(SelfComm(), lambda: 1 / 0)
+    Traceback (most recent call last):
+    ...
+    ZeroDivisionError: division by zero
+    """
+    try:
+        out, failed = fn(*args, **kwargs), None
+    except Exception as exc:  # noqa: BLE001 - every failure must reach the agreement
+        out, failed = None, exc
+    note = None if failed is None else (type(failed).__name__, str(failed), isinstance(failed, NetheatError))
+    notes = comm.allgather(note)
+    bad = [(r, n) for r, n in enumerate(notes) if n is not None]
+    if not bad:
+        return out
+    if failed is not None:
+        raise failed
+    if comm.rank == 0:
+        r, (name, text, ours) = bad[0]
+        raise RankError(text if ours else f"rank {r}: {name}: {text}")
+    raise PeerError(f"rank {bad[0][0]} failed")
+
+
+
+
+def _mpi_op(name: str):
+    from mpi4py import MPI
+    return {"sum": MPI.SUM, "max": MPI.MAX, "min": MPI.MIN, "lor": MPI.LOR}[name]
+
+
+_REDUCE = {"sum": lambda a, b: a + b, "max": max, "min": min, "lor": lambda a, b: a or b}
+
+
+def allreduce(comm, value, op: str = "sum"):
+    """``comm.allreduce(value, op)`` with the op named ('sum', 'max', 'min', 'lor'): MPI's on an mpi4py
+    communicator, else a reduction of ``allgather`` in rank order (SelfComm, test stand-ins). A numpy array
+    sums elementwise.
+
+    Examples
+    --------
+    >>> allreduce(SelfComm(), 3.0, "max")
+    3.0
+    """
+    if hasattr(comm, "Get_size"):  # mpi4py
+        return comm.allreduce(value, op=_mpi_op(op))
+    vals = comm.allgather(value)
+    out = vals[0]
+    for v in vals[1:]:
+        out = _REDUCE[op](out, v)
+    return out
+
+
+__all__ = ["collective", "allreduce", "SelfComm", "RankError", "PeerError"]
