@@ -1,19 +1,20 @@
 """The walled steady solve on PETSc over MPI ranks: one slab of grains per rank (``netheat keff --engine petsc``).
 
-Each rank holds the whole packing (every rank reads the file), keeps the grains of its slab along the heat axis
-plus a halo of width (2 r_max)(1 + eta), finds the contact units of that sub-packing with netheat's own
-:func:`~netheat.contact_units.find_units` and :func:`~netheat.conductance.conductances`, and fills its own rows
-of one PETSc MPIAIJ matrix: the system A theta = g_hot of :func:`netheat.keff.walled_from_units`, with the
-Dirichlet walls on the right-hand side as :func:`netheat.network.assemble` puts them. CG with hypre BoomerAMG
-(or GAMG, or Jacobi) solves it. docs/petsc.md describes the decomposition and what is not done yet.
+Each rank reads its part of the packing file (:func:`read_piece`; a LAMMPS dump in 1/size parts, see
+:mod:`netheat.io.dump_parts`), keeps the grains of its slab along the heat axis plus a halo of width
+(2 r_max)(1 + eta) (:class:`Piece`), finds the contact units of those grains with netheat's own
+:func:`~netheat.contact_units.find_units` and :func:`~netheat.conductance.conductances`, and fills its own rows of
+one PETSc MPIAIJ matrix: the system A theta = g_hot of :func:`netheat.keff.walled_from_units`, with the Dirichlet
+walls on the right-hand side as :func:`netheat.network.assemble` puts them. CG with hypre BoomerAMG (or GAMG, or
+Jacobi) solves it. docs/petsc.md describes the decomposition, the measurements and what is not done yet.
 
-Decomposition (:func:`slab_decomposition`): the grains sorted by their coordinate on the heat axis (ties in file
-order) are cut into ``size`` runs of equal count; rank r owns run r. Rows are numbered rank by rank, and within a
-rank in file order, so each rank owns a contiguous block of rows: the matrix is the serial one with its rows and
-columns permuted. A unit belongs to the rank owning its lower-index grain (in file order), a wall unit to its
-grain's owner, so each unit is counted once; a rank also finds the units of its grains owned by its neighbours,
-because a row needs them. Floating clusters (grains joined to neither wall) are found from each rank's local
-connected components, merged on rank 0 through the labels of the halo grains (not the edge list).
+Decomposition (:func:`slab_cuts`): cut k is the ceil(k N / size)-th smallest coordinate on the heat axis; rank r
+owns the grains with cuts[r - 1] < z <= cuts[r]. Rows are numbered rank by rank, and within a rank in file order,
+so each rank owns a contiguous block of rows: the matrix is the serial one with its rows and columns permuted. A
+unit belongs to the rank owning its lower-index grain (in file order), a wall unit to its grain's owner, so each
+unit is counted once; a rank also finds the units of its grains owned by its neighbours, because a row needs them.
+Floating clusters (grains joined to neither wall) are found from each rank's local connected components, merged on
+rank 0 through the labels of the halo grains. Nothing with one entry per grain or unit is gathered on one rank.
 
 petsc4py and mpi4py are imported inside the functions that need them: importing this module needs neither.
 """
@@ -50,6 +51,14 @@ from .result import Result
 #: The serial solver names and the PETSc preconditioner each maps to (always with CG): BoomerAMG is classical
 #: (Ruge-Stuben) AMG, GAMG smoothed aggregation.
 PRECONDITIONERS = {"auto": "hypre", "rs": "hypre", "sa": "gamg", "jacobi-cg": "jacobi"}
+
+#: BoomerAMG options set unless PETSC_OPTIONS names them: HMIS coarsening and extended+i interpolation truncated to
+#: 4 entries per row with strength threshold 0.5, the hypre manual's advice for 3-D diffusion problems. On a
+#: 1e6-grain bed (2 ranks; benchmarks/petsc_scaling.md) they cut the set-up from 9.7 s to 3.2 s and the solve from
+#: 4.3 s to 1.5 s against PETSc's defaults (Falgout coarsening, classical interpolation, threshold 0.25),
+#: at 6 CG iterations instead of 5.
+HYPRE_OPTIONS = {"pc_hypre_boomeramg_coarsen_type": "HMIS", "pc_hypre_boomeramg_interp_type": "ext+i",
+                 "pc_hypre_boomeramg_strong_threshold": "0.5", "pc_hypre_boomeramg_P_max": "4"}
 
 #: Accepted true relative residual, in units of tol (the serial AMG solvers' slack, netheat.solvers).
 RESIDUAL_SLACK = 10.0
@@ -360,8 +369,25 @@ def read_piece(path, comm, axis="z", frame: int = -1, max_overlap=None) -> Piece
     return collective(comm, piece_from_packing, comm, pk, axis)
 
 
+def _members(n: int, *index_arrays) -> np.ndarray:
+    """np.union1d of index arrays into range(n), by a mask (linear time; numpy's hash-based unique is slower)."""
+    m = np.zeros(n, bool)
+    for a in index_arrays:
+        m[a] = True
+    return np.flatnonzero(m)
+
+
+def _everything(k, m: int) -> bool:
+    k = np.asarray(k)
+    return bool(k.dtype == bool and k.shape == (m,) and k.all()) or bool(k.dtype != bool and k.size == m
+                                                                          and np.array_equal(k, np.arange(m)))
+
+
 def take_units(units: Units, k) -> Units:
-    """The units ``k`` (indices or a mask) of ``units``, over the same grains."""
+    """The units ``k`` (indices or a mask) of ``units``, over the same grains (``units`` itself when ``k``
+    takes them all)."""
+    if _everything(k, units.n_units):
+        return units
     per_unit = {f.name: getattr(units, f.name)[k] for f in dataclasses.fields(units)
                 if f.name in ("i", "j", "wall", "distance", "overlap", "r_i", "r_j", "r_ij", "r_eff", "r_cont",
                               "normal", "x_contact")}
@@ -371,7 +397,9 @@ def take_units(units: Units, k) -> Units:
 
 
 def take_conductances(cond: Conductances, k, m: int) -> Conductances:
-    """The units ``k`` of the per-unit arrays (length m) of ``cond``."""
+    """The units ``k`` of the per-unit arrays (length m) of ``cond`` (``cond`` itself when ``k`` takes them all)."""
+    if _everything(k, m):
+        return cond
     out = {}
     for f in dataclasses.fields(cond):
         v = getattr(cond, f.name)
@@ -538,7 +566,8 @@ def floating_grains(comm, scene: LocalScene, piece: Piece) -> Floating:
     """Grains in connected components that touch no wall, as :func:`netheat.network.assembly_plan` finds them,
     over all ranks: each rank labels the components of its own grains and the halo grains they touch through
     conducting units, asks each halo grain's owner for its label, and rank 0 joins the labels (one node per local
-    component) and tells each rank which of its components float."""
+    component, one edge per distinct pair of joined components) and tells each rank which of its components
+    float."""
     u, G = scene.units, scene.cond.G
     n_sub = scene.glob.size
     conducting = G > 0
@@ -552,10 +581,12 @@ def floating_grains(comm, scene: LocalScene, piece: Piece) -> Floating:
     walls = (u.wall >= 0) & conducting  # wall units of owned grains (every needed wall unit is owned)
     touches = np.zeros(comps.size, bool)
     touches[node_of[lab[u.i[walls]]]] = True
-    ends = np.union1d(i, j)
+    ends = _members(n_sub, i, j)
     halo = ends[~scene.is_owned[ends]]  # halo grains joined to an owned grain
     their = fetch(comm, piece.owner[halo], scene.glob[halo], scene.glob[mine], node_of[lab[mine]])
-    gathered = comm.gather((comps.size, touches, node_of[lab[halo]], piece.owner[halo], their), root=0)
+    # one edge per distinct (local component, owner, owner's component): a few per rank, not one per halo grain
+    edges = np.unique(np.stack([node_of[lab[halo]], piece.owner[halo], their]).astype(np.int64), axis=1)
+    gathered = comm.gather((comps.size, touches, edges[0], edges[1], edges[2]), root=0)
     if comm.rank == 0:
         sizes = np.array([g[0] for g in gathered], np.int64)
         off = np.concatenate([[0], np.cumsum(sizes)])
@@ -574,7 +605,7 @@ def floating_grains(comm, scene: LocalScene, piece: Piece) -> Floating:
     float_mine = comm.scatter(parts, root=0)
     n_clusters = comm.bcast(n_clusters, root=0)
     local = np.zeros(n_sub, bool)
-    relevant = np.union1d(mine, halo)
+    relevant = _members(n_sub, mine, halo)
     local[relevant] = float_mine[node_of[lab[relevant]]]
     n_floating = allreduce(comm, int(np.count_nonzero(local[mine])))
     return Floating(local, n_clusters, n_floating)
@@ -666,6 +697,10 @@ def _petsc_solve(rows, cols, vals, n_loc, n_glob, rhs, x0, pc_name, tol, maxiter
     pc = ksp.getPC()
     pc.setType(pc_name)
     if pc_name == "hypre":
+        opts = PETSc.Options()
+        for k, v in HYPRE_OPTIONS.items():
+            if not opts.hasName(k):
+                opts[k] = v
         pc.setHYPREType("boomeramg")
     elif pc_name == "gamg":
         pc.setGAMGType("agg")
@@ -769,7 +804,7 @@ def distributed_conductivity(packing, model: ContactModel, axis="z", walls: str 
         row[active_mine] = start + np.arange(n_loc)
         conducting = G > 0
         gg = np.flatnonzero((u.wall < 0) & conducting & ~fl.local[u.i])
-        ends = np.union1d(u.i[gg], u.j[gg])
+        ends = _members(glob.size, u.i[gg], u.j[gg])
         halo = ends[~scene.is_owned[ends]]
         row[halo] = fetch(comm, piece.owner[halo], glob[halo], glob[mine], row[mine])
         return n_loc, int(sum(counts)), start, row, gg
@@ -816,14 +851,13 @@ def distributed_conductivity(packing, model: ContactModel, axis="z", walls: str 
         th_mine[row[mine] >= 0] = theta
         T = np.full(glob.size, np.nan)
         T[mine] = T_cold + delta_T * th_mine
-        ends = np.union1d(u.i, u.j[u.j >= 0])
+        ends = _members(glob.size, u.i, u.j[u.j >= 0])
         halo = ends[~scene.is_owned[ends]]
         T[halo] = fetch(comm, piece.owner[halo], glob[halo], glob[mine], T[mine])
-        own = np.flatnonzero(scene.owned)
-        ou, oc = take_units(u, own), take_conductances(scene.cond, own, u.n_units)
-        q = unit_heat(ou, oc.G, T, T_cold, T_hot)
-        Q_in = allreduce(comm, float(-np.sum(q[ou.wall == HOT])))
-        Q_out = allreduce(comm, float(np.sum(q[ou.wall == COLD])))
+        # the heat of the units this rank counts; its other units (owned by a neighbour) carry 0 here
+        q = np.where(scene.owned, unit_heat(u, G, T, T_cold, T_hot), 0.0)
+        Q_in = allreduce(comm, float(-np.sum(q[u.wall == HOT])))
+        Q_out = allreduce(comm, float(np.sum(q[u.wall == COLD])))
         imbalance = abs(Q_in - Q_out) / abs(Q_in) if Q_in != 0 else float("inf")
         btol = max(1e-6, 1e2 * tol) if balance_tol is None else balance_tol
         if not imbalance <= btol:
@@ -836,10 +870,10 @@ def distributed_conductivity(packing, model: ContactModel, axis="z", walls: str 
             else float(bin_width)
         slope = distributed_gradient_fit(comm, pk.positions[mine, tw.axis], T[mine], w, tw.cold)
         keff_grad = Q_in / (area * slope) if slope > 0 else float("nan")  # [2-17] (M26)
-        return T[mine], q, ou, oc, Q_in, Q_out, imbalance, area, keff_in, slope, keff_grad
+        return T[mine], q, Q_in, Q_out, imbalance, area, keff_in, slope, keff_grad
 
-    T_mine, q, ou, oc, Q_in, Q_out, imbalance, area, keff_in, slope, keff_grad = collective(comm, analysis)
-    counts, caught = collective(comm, _global_counts, comm, piece, scene, fl, ou, oc, q)
+    T_mine, q, Q_in, Q_out, imbalance, area, keff_in, slope, keff_grad = collective(comm, analysis)
+    counts, caught = collective(comm, _global_counts, comm, piece, scene, fl, q)
     est = _radiation_estimate(comm, piece, model)
     t5 = time.perf_counter()
     timings["analysis"] = t5 - t4
@@ -906,21 +940,23 @@ def _radiation_estimate(comm, piece: Piece, model: ContactModel):
     return damkoehler_kr(model.gas.temperature, s[2] / piece.n_grains, s[0] / s[1])
 
 
-def _global_counts(comm, piece: Piece, scene: LocalScene, fl: Floating, ou: Units, oc: Conductances, q):
-    """The counts, pathway shares and lambda median of the whole scene from each rank's owned units, and the
-    warnings of the conductances (the alpha-range one counted over the whole scene, as the serial path words it)."""
-    gg = ou.wall < 0
-    con = ou.contacting
-    local = np.array([ou.n_units, np.count_nonzero(gg & con), np.count_nonzero(gg & ~con),
-                      np.count_nonzero(~gg)], np.int64)
+def _global_counts(comm, piece: Piece, scene: LocalScene, fl: Floating, q):
+    """The counts, pathway shares and lambda median of the whole scene from each rank's owned units (``q``: their
+    heat, 0 on the rank's other units), and the warnings of the conductances (the alpha-range one counted over
+    the whole scene, as the serial path words it)."""
+    u, c, own = scene.units, scene.cond, scene.owned
+    gg = u.wall < 0
+    con = u.contacting
+    local = np.array([np.count_nonzero(own), np.count_nonzero(own & gg & con), np.count_nonzero(own & gg & ~con),
+                      np.count_nonzero(own & ~gg)], np.int64)
     n_units, n_contacts, n_gaps, n_wall = (int(v) for v in allreduce(comm, local))
-    lam = oc.lam
+    lam = c.lam[own]
     outside = (lam < ALPHA_LAMBDA_RANGE[0]) | (lam > ALPHA_LAMBDA_RANGE[1])
-    n_out = int(np.count_nonzero(outside & (oc.H_cont > 0))) if scene.cond.n_alpha_clamped else 0
+    n_out = int(np.count_nonzero(outside & (c.H_cont[own] > 0))) if c.n_alpha_clamped else 0
     n_alpha = allreduce(comm, n_out)
     # heat shares: each rank's shares of its own units' heat, weighted by that heat
     total = float(np.sum(np.abs(q)))
-    shares = pathway_shares(types.SimpleNamespace(units=ou, conductance=oc, unit_heat=q))
+    shares = pathway_shares(types.SimpleNamespace(units=u, conductance=c, unit_heat=q))
     summed = {k: allreduce(comm, v * total) for k, v in shares.items()}
     total = allreduce(comm, total)
     pathways = ({k: v / total for k, v in summed.items()} if total != 0 else {k: 0.0 for k in summed})
