@@ -34,6 +34,7 @@ import scipy.sparse as sp
 from scipy.sparse.csgraph import connected_components
 
 from ._mpi import PeerError, RankError, SelfComm, allreduce, collective
+from ._util import reuse_freed_memory
 from .conductance import ALPHA_LAMBDA_RANGE, AlphaRangeWarning, ContactModel, Conductances, conductances
 from .contact_units import COLD, ETA, HOT, ThermalWalls, Units, find_units, thermal_walls
 from .errors import InputError, SolverError, format_ids
@@ -148,16 +149,157 @@ def slab_cuts(comm, z, size: int | None = None) -> np.ndarray:
 
 
 def slab_owner(cuts, z) -> np.ndarray:
-    """The rank owning each coordinate: r with cuts[r - 1] < z <= cuts[r]; NaN goes to rank 0 (which then
-    reports it)."""
+    """The block along one axis holding each coordinate: k with cuts[k - 1] < z <= cuts[k]; NaN goes to block 0
+    (rank 0 then reports it)."""
     z = np.asarray(z, np.float64)
     return np.where(np.isnan(z), 0, np.searchsorted(cuts, z, side="left")).astype(np.int64)
 
 
-def slab_reach(cuts, z, halo: float):
-    """(first, last) rank whose sub-packing holds each grain: every rank owning a coordinate within ``halo``."""
-    z = np.asarray(z, np.float64)
-    return slab_owner(cuts, z - halo), slab_owner(cuts, z + halo)
+def _halo_cost(shape, lengths, periodic, halo) -> float:
+    """Halo grains per owned grain of a grid of blocks (a homogeneous bed): each cut axis adds 2 h p / L (periodic)
+    or 2 h (p - 1) / L (walled: the end blocks have one neighbour); products of the terms add the edges."""
+    f = 1.0
+    for p, L, per in zip(shape, lengths, periodic):
+        f *= 1.0 + (2.0 * halo * (p if per else p - 1) / L if p > 1 else 0.0)
+    return f - 1.0
+
+
+def choose_grid(size: int, lengths, periodic, heat_axis: int, halo: float) -> tuple:
+    """The (px, py, pz) grid of ``size`` ranks with the smallest halo (:func:`_halo_cost`) over a box of edge
+    ``lengths`` [m]; a periodic axis is cut only into blocks at least 2.5 halos wide (its halo then reaches one
+    block each side). Ties go to the most blocks along the heat axis (slabs).
+
+    Examples
+    --------
+    >>> choose_grid(4, [0.1, 0.1, 0.01], (True, True, False), 2, 0.003)   # a thin bed: cut across the plane
+    (1, 4, 1)
+    >>> choose_grid(16, [0.1, 0.1, 0.01], (True, True, False), 2, 0.003)
+    (4, 4, 1)
+    >>> choose_grid(2, [0.1, 0.1, 0.1], (True, True, False), 2, 0.003)    # a cube: slabs along the heat axis
+    (1, 1, 2)
+    """
+    best = None
+    for px in range(1, size + 1):
+        if size % px:
+            continue
+        for py in range(1, size // px + 1):
+            if (size // px) % py:
+                continue
+            shape = (px, py, size // px // py)
+            if any(per and p > 1 and L / p < 2.5 * halo for p, L, per in zip(shape, lengths, periodic)):
+                continue
+            key = (round(_halo_cost(shape, lengths, periodic, halo), 12), -shape[heat_axis])
+            if best is None or key < best[0]:
+                best = (key, shape)
+    if best is None:
+        raise InputError(f"no grid of {size} ranks fits this bed (periodic axes need blocks at least 2.5 halos "
+                         f"= {2.5 * halo:.4g} m wide): run on fewer ranks", field="ranks", value=size)
+    return best[1]
+
+
+@dataclass(frozen=True, eq=False)
+class Grid:
+    """The ranks as a px x py x pz grid of blocks: each axis cut at equal-count coordinates of the grains.
+
+    Rank (ix * py + iy) * pz + iz owns the grains with cuts[a][i_a - 1] < x_a <= cuts[a][i_a] on every axis a.
+    ``shape`` (1, 1, size) with the heat axis z are slabs. On a periodic axis coordinates are taken in [lo, hi)
+    and the blocks at both ends are neighbours.
+    """
+
+    shape: tuple
+    cuts: tuple
+    periodic: tuple
+    lo: np.ndarray
+    hi: np.ndarray
+
+    @property
+    def size(self) -> int:
+        return int(np.prod(self.shape))
+
+    def _wrap(self, x, a: int):
+        """Coordinates outside [lo, hi) of a periodic axis wrapped into it exactly as :class:`Packing` wraps
+        them (the ones inside are left as they are: a rewrap would move them by a rounding)."""
+        if not self.periodic[a]:
+            return x
+        x = np.asarray(x, np.float64)
+        lo, hi = self.lo[a], self.hi[a]
+        out = (x < lo) | (x >= hi)
+        if not np.any(out):
+            return x
+        w = x.copy()
+        w[out] = lo + np.mod(x[out] - lo, hi - lo)
+        w[out & (w >= hi)] = lo
+        return w
+
+    def owner(self, positions) -> np.ndarray:
+        """The rank owning each position."""
+        pos = np.asarray(positions, np.float64).reshape(-1, 3)
+        r = np.zeros(pos.shape[0], np.int64)
+        for a in range(3):
+            r = r * self.shape[a] + slab_owner(self.cuts[a], self._wrap(pos[:, a], a))
+        return r
+
+    def reach(self, positions, halo: float):
+        """(first block, number of blocks) per axis, (n, 3) each: the blocks holding a grain in their halo; on a
+        periodic axis they run on modulo the block count."""
+        pos = np.asarray(positions, np.float64).reshape(-1, 3)
+        first = np.zeros(pos.shape, np.int64)
+        count = np.ones(pos.shape, np.int64)
+        for a, p in enumerate(self.shape):
+            if p == 1:
+                continue
+            s = slab_owner(self.cuts[a], self._wrap(pos[:, a] - halo, a))
+            e = slab_owner(self.cuts[a], self._wrap(pos[:, a] + halo, a))
+            first[:, a] = s
+            count[:, a] = (e - s) % p + 1 if self.periodic[a] else e - s + 1
+        return first, count
+
+    def destinations(self, positions, halo: float):
+        """(row, rank): every (grain, rank) pair such that the grain lies in the rank's block or halo."""
+        first, count = self.reach(positions, halo)
+        total = np.prod(count, axis=1)
+        row = np.repeat(np.arange(total.size), total)
+        t = np.arange(row.size) - np.repeat(np.cumsum(total) - total, total)
+        cy, cz = count[row, 1], count[row, 2]
+        steps = (t // (cy * cz), (t // cz) % cy, t % cz)
+        rank = np.zeros(row.size, np.int64)
+        for a in range(3):
+            b = first[row, a] + steps[a]
+            rank = rank * self.shape[a] + (b % self.shape[a] if self.periodic[a] else b)
+        return row, rank
+
+    def check(self, halo: float, path=None):
+        """A periodic axis must be cut into blocks wider than two halos (a halo then reaches one block each side)."""
+        for a, p in enumerate(self.shape):
+            if self.periodic[a] and p > 1:
+                edges = np.concatenate([[self.lo[a]], self.cuts[a], [self.hi[a]]])
+                w = np.diff(edges)
+                w[0] += w[-1]  # the first and last blocks join across the period
+                if float(w[:-1].min()) <= 2.0 * halo:
+                    raise InputError(f"{p} blocks along the periodic axis {'xyz'[a]} are narrower than two halos "
+                                     f"({2.0 * halo:.4g} m): use fewer ranks along it (--grid)", field="grid",
+                                     value="x".join(map(str, self.shape)), path=path)
+
+    def describe(self) -> str:
+        return "x".join(map(str, self.shape))
+
+
+def make_grid(comm, positions, box, heat_axis: int, halo: float, shape=None, lengths=None) -> Grid:
+    """The :class:`Grid` of ``comm``'s ranks: ``shape`` (px, py, pz), or the one :func:`choose_grid` picks; the
+    cuts of each axis from the coordinates each rank passes (its own share of the grains, periodic coordinates in
+    the box)."""
+    size = comm.size
+    lengths = box.lengths if lengths is None else lengths
+    if shape is None:
+        shape = choose_grid(size, lengths, box.periodic, heat_axis, halo)
+    shape = tuple(int(p) for p in shape)
+    if len(shape) != 3 or any(p < 1 for p in shape) or int(np.prod(shape)) != size:
+        raise InputError(f"grid {shape} does not have {size} ranks: give px x py x pz with px py pz = {size}",
+                         field="grid", value="x".join(map(str, shape)))
+    pos = np.asarray(positions, np.float64).reshape(-1, 3)
+    g0 = Grid(shape, (np.zeros(0),) * 3, tuple(box.periodic), np.asarray(box.lo, float), np.asarray(box.hi, float))
+    cuts = tuple(slab_cuts(comm, g0._wrap(pos[:, a], a), shape[a]) for a in range(3))
+    return dataclasses.replace(g0, cuts=cuts)
 
 
 @dataclass(frozen=True, eq=False)
@@ -173,8 +315,8 @@ class Piece:
         File-order index of each grain of ``packing`` in the whole packing (sorted).
     owner : (n,) int64
         Rank owning each grain.
-    cuts : (size - 1,) float64
-        The slab cuts on ``axis`` [m] (:func:`slab_cuts`).
+    grid : Grid
+        The blocks of the ranks (slabs along the heat axis unless the bed is better cut otherwise).
     halo : float
         Halo width [m] (:func:`halo_width`).
     axis, rank, n_grains
@@ -188,7 +330,7 @@ class Piece:
     packing: Packing
     glob: np.ndarray
     owner: np.ndarray
-    cuts: np.ndarray
+    grid: Grid
     halo: float
     axis: int
     rank: int
@@ -225,35 +367,65 @@ def _check_heat_axis(box, a: int, path):
                          "(use --walls none for a fully periodic cell)", field="axis", value="xyz"[a], path=path)
 
 
-def piece_from_packing(comm, packing: Packing, axis="z") -> Piece:
+def piece_from_packing(comm, packing: Packing, axis="z", grid=None) -> Piece:
     """This rank's :class:`Piece` of a packing that every rank holds whole (read from a file that is not a
-    LAMMPS dump, or made in Python). Rank r passes rows [r N / size, (r + 1) N / size) to :func:`slab_cuts`.
+    LAMMPS dump, or made in Python). Rank r passes rows [r N / size, (r + 1) N / size) to :func:`slab_cuts`;
+    ``grid`` (px, py, pz) as in :func:`read_piece`.
 
     Examples
     --------
     >>> import netheat as nh
-    >>> from netheat._mpi import SelfComm
     >>> pc = piece_from_packing(SelfComm(), nh.gallery.simple_cubic((2, 2, 6), radius=1e-3, gap=1e-6))
-    >>> pc.n_owned, pc.n_grains, round(pc.halo / 1e-3, 6)
-    (24, 24, 3.0)
+    >>> pc.n_owned, pc.n_grains, round(pc.halo / 1e-3, 6), pc.grid.describe()
+    (24, 24, 3.0, '1x1x1')
     """
     a = axis_index(axis)
     n, rank, size = packing.n_grains, comm.rank, comm.size
     _check_ranks(size, n, packing.source)
     _check_heat_axis(packing.box, a, packing.source)
-    z = packing.positions[:, a]
-    cuts = slab_cuts(comm, z[rank * n // size:(rank + 1) * n // size], size)
+    _check_orthogonal(packing.box, size, packing.source)
     halo = halo_width(packing.radii.max())
-    first, last = slab_reach(cuts, z, halo)
-    glob = np.flatnonzero((first <= rank) & (rank <= last))
+    g = make_grid(comm, packing.positions[rank * n // size:(rank + 1) * n // size], packing.box, a, halo,
+                  _grid_shape(grid), _bed_lengths(packing.box, packing.container))
+    g.check(halo, packing.source)
+    row, dest = g.destinations(packing.positions, halo)
+    glob = np.unique(row[dest == rank])
     if glob.size == n:
         local = packing
     else:
         local = Packing(packing.positions[glob], packing.radii[glob], box=packing.box, ids=packing.ids[glob],
                         container=packing.container, walls=packing.walls, types=packing.types[glob],
                         metadata=packing.metadata, max_overlap=packing.max_overlap, source=packing.source)
-    return Piece(local, glob, slab_owner(cuts, z[glob]), cuts, halo, a, rank, n,
+    return Piece(local, glob, g.owner(packing.positions[glob]), g, halo, a, rank, n,
                  (float(packing.radii.min()), float(packing.radii.max())))
+
+
+def _grid_shape(grid):
+    """(px, py, pz) from None (choose), a tuple, or text such as '2x2x1'."""
+    if grid is None or isinstance(grid, tuple):
+        return grid
+    try:
+        shape = tuple(int(v) for v in str(grid).lower().split("x"))
+    except ValueError:
+        shape = ()
+    if len(shape) != 3:
+        raise InputError(f"grid must be PXxPYxPZ, e.g. 2x2x1, got {grid!r}", field="grid", value=str(grid))
+    return shape
+
+
+def _bed_lengths(box, container):
+    """The bed's extent on each axis [m]: the box, or the cylinder's diameter across its axis."""
+    L = np.array(box.lengths, float)
+    if container is not None:
+        for a in container.plane_axes:
+            L[a] = min(L[a], 2.0 * container.radius)
+    return L
+
+
+def _check_orthogonal(box, size: int, path):
+    if box.triclinic and size > 1:
+        raise InputError("--engine petsc does not cut tilted (triclinic) boxes yet; use the serial engine",
+                         field="BOX BOUNDS", value="triclinic", path=path)
 
 
 def _duplicate_ids(comm, part, path):
@@ -292,7 +464,7 @@ def _bad_grains(part, path):
                     **part.options)
 
 
-def piece_from_part(comm, part, axis="z") -> Piece:
+def piece_from_part(comm, part, axis="z", grid=None) -> Piece:
     """This rank's :class:`Piece` from the rows it read (:func:`netheat.io.dump_parts.read_dump_part`): the ids
     checked for duplicates across ranks, the slab cuts found, and every row sent to each rank whose slab or halo
     holds it (one all-to-all exchange); then the rank's grains become a validated Packing (with file lines in
@@ -306,19 +478,19 @@ def piece_from_part(comm, part, axis="z") -> Piece:
     def checks():
         _check_ranks(size, part.n_atoms, path)
         _check_heat_axis(part.box, a, path)
+        _check_orthogonal(part.box, size, path)
         _bad_grains(part, path)
 
     collective(comm, _duplicate_ids, comm, part, path)
     collective(comm, checks)
-    z = part.positions[:, a]
-    cuts = slab_cuts(comm, z, size)
     r_lo = allreduce(comm, float(part.radii.min()) if part.n else np.inf, "min")
     r_hi = allreduce(comm, float(part.radii.max()) if part.n else -np.inf, "max")
     halo = halo_width(r_hi)
-    first, last = slab_reach(cuts, z, halo)
-    reps = last - first + 1
-    src = np.repeat(np.arange(part.n), reps)
-    dest = np.repeat(first, reps) + (np.arange(src.size) - np.repeat(np.cumsum(reps) - reps, reps))
+    container = part.options.get("container")
+    g = collective(comm, make_grid, comm, part.positions, part.box, a, halo, _grid_shape(grid),
+                   _bed_lengths(part.box, container))
+    collective(comm, g.check, halo, path)
+    src, dest = g.destinations(part.positions, halo)
     order = np.argsort(dest, kind="stable")
     src, dest = src[order], dest[order]
     bounds = np.searchsorted(dest, np.arange(size + 1))
@@ -341,17 +513,21 @@ def piece_from_part(comm, part, axis="z") -> Piece:
 
     local = collective(comm, build)
     glob = ints[:, 0].copy()
-    return Piece(local, glob, slab_owner(cuts, local.positions[:, a]), cuts, halo, a, rank, part.n_atoms,
-                 (r_lo, r_hi), part.bytes_read)
+    return Piece(local, glob, g.owner(local.positions), g, halo, a, rank, part.n_atoms, (r_lo, r_hi),
+                 part.bytes_read)
 
 
-def read_piece(path, comm, axis="z", frame: int = -1, max_overlap=None) -> Piece:
+@reuse_freed_memory
+def read_piece(path, comm, axis="z", frame: int = -1, max_overlap=None, grid=None) -> Piece:
     """This rank's :class:`Piece` of a packing file; every rank of ``comm`` calls it.
 
     A LAMMPS text dump is read in parts (:func:`netheat.io.dump_parts.read_dump_part`): each rank parses
     1/size of the atom table and keeps only its slab and halo, so no rank holds the whole packing. Other formats
     are read whole by every rank (:func:`netheat.read_packing`), then cut (:func:`piece_from_packing`). The
     errors are the serial reader's, on every rank.
+
+    ``grid``: the ranks as px x py x pz blocks ('2x2x1' or a tuple); by default :func:`choose_grid` picks the
+    grid with the smallest halo, slabs along the heat axis unless the bed is thin or periodic across it.
 
     Examples
     --------
@@ -364,9 +540,9 @@ def read_piece(path, comm, axis="z", frame: int = -1, max_overlap=None) -> Piece
     fmt = collective(comm, sniff_format, path)
     if fmt == "dump":
         part = read_dump_part(path, comm, frame=frame, max_overlap=max_overlap)
-        return piece_from_part(comm, part, axis)
+        return piece_from_part(comm, part, axis, grid)
     pk = collective(comm, read_packing, path, frame=frame, max_overlap=max_overlap)
-    return collective(comm, piece_from_packing, comm, pk, axis)
+    return piece_from_packing(comm, pk, axis, grid)
 
 
 def _members(n: int, *index_arrays) -> np.ndarray:
@@ -737,6 +913,7 @@ def _petsc_solve(rows, cols, vals, n_loc, n_glob, rhs, x0, pc_name, tol, maxiter
     return theta, stats
 
 
+@reuse_freed_memory
 def distributed_conductivity(packing, model: ContactModel, axis="z", walls: str = "box",
                              delta_T: float = 1.0, solver: str = "auto", tol: float | None = None,
                              balance_tol: float | None = None, bin_width: float | None = None, comm=None,
@@ -886,7 +1063,8 @@ def distributed_conductivity(packing, model: ContactModel, axis="z", walls: str 
     engine = {"ranks": size, "halo_fraction": float(sum(n_halo)) / float(sum(n_owned)), "owned_grains": n_owned,
               "halo_grains": n_halo, "peak_memory_mb": [round(m, 1) for m in mem],
               "table_bytes_read": comm.allgather(int(piece.bytes_read)),
-              "slabs": ranges, "slab_cuts": piece.cuts.tolist(), "halo_width": piece.halo,
+              "grid": piece.grid.describe(), "grid_cuts": [c.tolist() for c in piece.grid.cuts],
+              "slabs": ranges, "halo_width": piece.halo,
               "preconditioner": stats["preconditioner"], "ksp_reason": stats["ksp_reason"],
               "row_order": "by rank (slab), then file order"}
     if rank == 0:
@@ -989,7 +1167,7 @@ def _global_counts(comm, piece: Piece, scene: LocalScene, fl: Floating, q):
 
 
 __all__ = ["distributed_conductivity", "DistributedResult", "read_piece", "Piece", "piece_from_packing",
-           "piece_from_part", "piece_walls", "slab_cuts", "slab_owner", "slab_reach", "halo_width", "kth_smallest",
+           "piece_from_part", "piece_walls", "slab_cuts", "slab_owner", "Grid", "make_grid", "choose_grid", "halo_width", "kth_smallest",
            "distributed_median", "distributed_gradient_fit", "local_scene", "LocalScene", "take_units",
            "take_conductances", "floating_grains", "Floating", "engine_model", "petsc_world", "collective", "fetch",
            "RankError", "PeerError", "SelfComm", "PRECONDITIONERS"]

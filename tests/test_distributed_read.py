@@ -152,3 +152,30 @@ def test_bad_files_give_the_serial_error(beds, tmp_path, size):
         nh.read_packing(edited)
     got = run_ranks(size, lambda c: read_piece(edited, c))
     assert str(got[0]) == str(exc.value) and "another version" in str(got[0])
+
+
+@pytest.mark.parametrize("name,grid", [("box", "2x2x1"), ("box", "2x1x2"), ("box", "1x2x2"), ("cyl", "2x2x1"),
+                                       ("cyl", "1x3x1"), ("cyl", "2x2x2")])
+def test_grids_of_blocks(beds, name, grid):
+    """Blocks instead of slabs, across periodic axes too (the box bed is periodic in x and y): the same checks."""
+    path = beds[name]
+    pk = nh.read_packing(path)
+    size = int(np.prod([int(v) for v in grid.split("x")]))
+    pieces = run_ranks(size, lambda c: read_piece(path, c, grid=grid))
+    assert not any(isinstance(p, BaseException) for p in pieces), pieces
+    assert pieces[0].grid.describe() == grid
+    _check_pieces(pk, pieces)
+    whole = run_ranks(size, lambda c: piece_from_packing(c, pk, grid=grid))
+    for a, b in zip(pieces, whole):
+        assert np.array_equal(a.glob, b.glob) and np.array_equal(a.owner, b.owner)
+
+
+def test_grid_refusals(beds):
+    got = run_ranks(3, lambda c: read_piece(beds["box"], c, grid="1x3x1"))  # periodic y, 3 blocks < 2 halos wide
+    assert isinstance(got[0], nh.InputError) and "narrower than two halos" in str(got[0])
+    got = run_ranks(2, lambda c: read_piece(beds["box"], c, grid="2x2x1"))
+    assert isinstance(got[0], nh.InputError) and "does not have 2 ranks" in str(got[0])
+    with pytest.raises(nh.InputError, match="needs --engine petsc"):
+        from netheat.cli.keff import cmd_keff
+        from netheat.cli import build_parser
+        cmd_keff(build_parser().parse_args(["keff", str(beds["box"]), "--grid", "2x1x1"]))

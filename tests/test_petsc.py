@@ -98,6 +98,22 @@ def test_keff_equals_serial(bed, ranks, capsys):
         assert close(d["pathways"][k], v, 1e-6), k
 
 
+@pytest.mark.parametrize("grid", ["2x1x1", "2x2x1", "1x2x2"])
+def test_blocks_across_periodic_axes(bed, grid):
+    """Blocks instead of slabs (the bed is periodic in x and y): the same keff, floating grains and counts."""
+    ranks = 1
+    for v in grid.split("x"):
+        ranks *= int(v)
+    ref = serial(bed, model="contact-radius")
+    rc, out, err = run_mpi(ranks, bed, "--grid", grid, "--model", "contact-radius", "--json")
+    assert rc == 0, err
+    d = json.loads(out)
+    assert d["grid"] == grid and d["ranks"] == ranks
+    assert close(d["keff_inflow"], ref.keff_inflow) and close(d["keff_gradient"], ref.keff_gradient)
+    assert d["n_floating"] == ref.n_floating and d["floating_ids"] == ref.floating_ids[:50].tolist()
+    assert d["n_units"] == ref.n_units and d["n_floating_clusters"] == ref.network.n_floating_clusters
+
+
 def test_floating_clusters_as_serial(bed):
     """contact-radius: only overlapping grains conduct, so some grains join neither wall."""
     ref = serial(bed, model="contact-radius")

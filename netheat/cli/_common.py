@@ -123,9 +123,12 @@ def add_engine_argument(p):
     """``--engine {serial,petsc}``: the in-process solve (default) or the distributed PETSc one
     (:mod:`netheat.distributed`, run under ``mpiexec -n N``; docs/petsc.md)."""
     p.add_argument("--engine", default="serial", choices=["serial", "petsc"],
-                   help="serial: this process (default); petsc: one slab of grains per MPI rank, CG with hypre "
+                   help="serial: this process (default); petsc: one block of grains per MPI rank, CG with hypre "
                         "BoomerAMG (--solver auto/rs), GAMG (sa) or Jacobi (jacobi-cg), run as mpiexec -n N netheat "
                         "keff ... --engine petsc (walled scenes; needs petsc4py and mpi4py, docs/petsc.md)")
+    p.add_argument("--grid", default=None, metavar="PXxPYxPZ",
+                   help="--engine petsc: the ranks as px x py x pz blocks, e.g. 2x2x1 (default: the grid with the "
+                        "smallest halo; slabs along the heat axis unless the bed is thin)")
 
 
 def add_physics_arguments(p):

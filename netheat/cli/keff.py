@@ -71,6 +71,9 @@ def run_keff(packing, args, t_read=0.0):
 def cmd_keff(args):
     if args.engine == "petsc":
         return cmd_keff_petsc(args)
+    if args.grid is not None:
+        raise InputError("--grid cuts the packing among MPI ranks: it needs --engine petsc", field="--grid",
+                         value=args.grid)
     t0 = time.perf_counter()
     if args.grains and len(args.pressure) * len(args.temperature) > 1:
         raise InputError("--grains writes the grains of one condition: give one --pressure and one --temperature",
@@ -121,7 +124,8 @@ def _keff_petsc(args):
     t0 = time.perf_counter()
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
-        piece = read_piece(args.packing, comm, axis=args.axis, frame=args.frame, max_overlap=args.max_overlap)
+        piece = read_piece(args.packing, comm, axis=args.axis, frame=args.frame, max_overlap=args.max_overlap,
+                           grid=args.grid)
     t_read = time.perf_counter() - t0
     cm = collective(comm, engine_model, piece.packing, solid, gases[0], args.model,
                     smoluchowski=not args.no_smoluchowski)
