@@ -10,9 +10,9 @@ The model (petsc_model.md explains each term):
   down; kappa = 0.1 and 0.5 bracket published weak-scaling results of hypre (Baker et al. 2012) and show what
   is at stake;
 - peak memory: M(n) = M_0 + m n;
-- the halo of a slab of thickness t along the heat axis is 2 w / t (interior slab; w = 2 r_max (1 + eta) =
-  1.5 d for monodisperse grains of diameter d), of a cubic block of side b ((b + 2w)^3 - b^3) / b^3, of a
-  column of side s through a thin bed ((s + 2w)^2 - s^2) / s^2;
+- the halo of the busiest (interior) block of a grid px x py x pz over a bed of edges L_a is
+  prod_a (1 + 2 w p_a / L_a) - 1 over the cut axes (w = 2 r_max (1 + eta) = 1.5 d for monodisperse grains of
+  diameter d): 2 w / t for slabs of thickness t; the engine's grid is netheat.distributed.choose_grid's;
 - the text dump is B bytes per grain (measured) and each rank parses N B / P bytes at the measured rate.
 
 Usage::
@@ -83,17 +83,20 @@ class Model:
 W = 2.0 * 0.5 * (1.0 + ETA)  # halo width in grain diameters: 2 r_max (1 + eta) = 1.5 d
 
 
-def halo_slab(thickness_d: float) -> float:
-    """Halo / owned grains of an interior slab of thickness t (in grain diameters)."""
-    return 2.0 * W / thickness_d
+def halo_interior(shape, lengths) -> float:
+    """Halo / owned grains of an interior block of a grid ``shape`` over a bed of edge ``lengths`` (in grain
+    diameters): prod over the cut axes of (1 + 2 w p / L) - 1 (the busiest rank)."""
+    f = 1.0
+    for p, L in zip(shape, lengths):
+        if p > 1:
+            f *= 1.0 + 2.0 * W * p / L
+    return f - 1.0
 
 
-def halo_block(side_d: float) -> float:
-    return ((side_d + 2 * W) ** 3 - side_d ** 3) / side_d ** 3
-
-
-def halo_column(side_d: float) -> float:
-    return ((side_d + 2 * W) ** 2 - side_d ** 2) / side_d ** 2
+def grid_for(P: int, lengths, heat_axis: int = 2) -> tuple:
+    """The grid netheat's engine picks (netheat.distributed.choose_grid) for a walled bed."""
+    from netheat.distributed import choose_grid
+    return choose_grid(P, lengths, (False, False, False), heat_axis, W)
 
 
 def bed_side(N: float) -> float:
@@ -145,30 +148,33 @@ def main(argv=None):
                          f"{c['memory'][1]:.0f} |")
         lines += ["", f"Projection, {a.grains_per_rank:.0e} owned grains per rank (P = N / that), a cubic bed "
                   "(side in grain diameters d), heat along one edge:", "",
-                  "| grains | ranks | bed side [d] | decomposition | slab or block [d] | halo/owned | grains per "
+                  "| grains | ranks | bed side [d] | decomposition | block [d] | halo/owned (busiest rank) | grains per "
                   "rank | peak GB per rank | grain stages s | solver s, kappa 0.1 / 0.5 | text dump GB | "
                   "parse s per rank |", "|---|---|---|---|---|---|---|---|---|---|---|---|"]
         for N in (1e7, 1e8, 1e9):
             P = max(1, int(round(N / a.grains_per_rank)))
             L = bed_side(N)
-            for kind, size_d, h in (("slabs (built)", L / P, halo_slab(L / P)),
-                                    ("3-D blocks (not built)", L / P ** (1 / 3), halo_block(L / P ** (1 / 3)))):
+            for kind, shape in (("slabs (--grid 1x1xP)", (1, 1, P)), ("engine's grid", grid_for(P, [L] * 3))):
+                h = halo_interior(shape, [L] * 3)
+                block = "x".join(f"{L / p:.3g}" for p in shape)
                 lo, hi = m.predict(N, P, h, 0.1), m.predict(N, P, h, 0.5)
-                lines.append(f"| {N:.0e} | {P} | {L:.0f} | {kind} | {size_d:.2f} | {h:.2f} | "
+                lines.append(f"| {N:.0e} | {P} | {L:.0f} | {kind} {'x'.join(map(str, shape))} | {block} | {h:.2f} | "
                              f"{lo['grains_per_rank']:.3g} | {lo['memory_mb'] / 1024:.1f} | {lo['grain_s']:.0f} | "
                              f"{lo['solver_s']:.0f} / {hi['solver_s']:.0f} | {N * m.bytes_per_grain / 1e9:.0f} | "
                              f"{N * m.bytes_per_grain / P / m.read_rate:.1f} |")
         lines += [""]
     # a breeder-blanket bed: 20 grain diameters between the cooling plates, heat across that thickness
+    side = math.sqrt(math.pi * 1e8 / (6 * PHI) / 20.0)
     lines += ["## A thin bed: slabs along the heat axis cannot be cut finer than the halo", "",
-              "A breeder-blanket bed 20 d thick between its cooling plates (heat across the thickness), 1e8 grains: "
-              "slabs along the heat axis against columns through the thickness (a 2-D cut of the plane, not built):",
-              "", "| ranks | slab thickness [d] | halo/owned of a slab | column side [d] | halo/owned of a column |",
+              f"A breeder-blanket bed of 1e8 grains, 20 d thick between its cooling plates (heat across the thickness) "
+              f"and {side:.0f} d wide: slabs along the heat axis against the engine's grid:", "",
+              "| ranks | slab thickness [d] | halo/owned of a slab | engine's grid | halo/owned (busiest rank) |",
               "|---|---|---|---|---|"]
     for P in (2, 4, 7, 100, 1000):
         t = 20.0 / P
-        side = math.sqrt(math.pi * 1e8 / (6 * PHI) / P / 20.0)
-        lines.append(f"| {P} | {t:.2f} | {halo_slab(t):.2f} | {side:.0f} | {halo_column(side):.3f} |")
+        shape = grid_for(P, [side, side, 20.0])
+        lines.append(f"| {P} | {t:.2f} | {halo_interior((1, 1, P), [side, side, 20.0]):.2f} | "
+                     f"{'x'.join(map(str, shape))} | {halo_interior(shape, [side, side, 20.0]):.3f} |")
     lines.append("")
     a.out.write_text("\n".join(lines))
     print("\n".join(lines))

@@ -9,7 +9,7 @@ under Open MPI's ``mpiexec``. The packings are ``benchmarks/scaling.py``'s ``ran
 Usage::
 
     python benchmarks/petsc_scaling.py --venv /path/to/petsc-venv              # 1e5 and 1e6; writes petsc_scaling.md
-    python benchmarks/petsc_scaling.py --venv V --sizes 1e5 --ranks 1,2 --solvers auto,sa --out /tmp/x.md
+    python benchmarks/petsc_scaling.py --venv V --sizes 1e5 --ranks 1,2 --solvers auto,sa --grids auto --out /tmp/x.md
 
 The machine should be idle: two ranks on two cores compete with anything else that runs.
 """
@@ -24,6 +24,8 @@ import subprocess
 import sys
 import time
 from pathlib import Path
+
+import numpy as np
 
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
@@ -62,11 +64,11 @@ def run_serial(path: Path, solver: str) -> dict:
     return d
 
 
-def run_petsc(path: Path, venv: Path, ranks: int, solver: str) -> dict:
+def run_petsc(path: Path, venv: Path, ranks: int, solver: str, grid: str = "auto") -> dict:
     env = dict(os.environ, OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1", OMP_NUM_THREADS="1",
                PATH="/usr/bin:/bin:" + os.environ.get("PATH", ""))
     cmd = ["/usr/bin/mpiexec", "-q", "--oversubscribe", "-n", str(ranks), str(venv / "bin" / "netheat"), "keff",
-           str(path), "--json", "--engine", "petsc", "--solver", solver]
+           str(path), "--json", "--engine", "petsc", "--solver", solver] + ([] if grid == "auto" else ["--grid", grid])
     t0 = time.perf_counter()
     p = subprocess.run(cmd, capture_output=True, text=True, env=env)
     wall = time.perf_counter() - t0
@@ -74,18 +76,19 @@ def run_petsc(path: Path, venv: Path, ranks: int, solver: str) -> dict:
         raise SystemExit(f"petsc run failed: {p.stderr[-2000:]}")
     d = json.loads(p.stdout)
     d["wall_seconds"] = wall
-    d["command"] = f"mpiexec -n {ranks} netheat keff {path.name} --json --engine petsc --solver {solver}"
+    d["command"] = (f"mpiexec -n {ranks} netheat keff {path.name} --json --engine petsc --solver {solver}"
+                    + ("" if grid == "auto" else f" --grid {grid}"))
     return d
 
 
 KEEP = ("keff_inflow", "keff_gradient", "n_grains", "n_units", "solver", "iterations", "residual", "seconds",
         "solve_seconds", "setup_seconds", "timings", "peak_memory_mb", "wall_seconds", "import_seconds", "ranks",
         "halo_fraction", "owned_grains", "halo_grains", "table_bytes_read", "energy_imbalance", "command",
-        "preconditioner")
+        "preconditioner", "grid")
 
 
 def table(rows) -> str:
-    head = ("| grains | engine | ranks | solver | iterations | read | units | conductances | components | "
+    head = ("| grains | engine | ranks | grid | solver | iterations | read | units | conductances | components | "
             "assembly | set-up | solve | analysis | file to keff s | wall s | peak MB per rank | halo fraction | "
             "keff_inflow | rel. diff | keff_gradient | rel. diff |")
     lines = [head, "|" + "---|" * (head.count("|") - 1)]
@@ -99,7 +102,8 @@ def table(rows) -> str:
         setup = r.get("setup_seconds") or 0.0
         solve = r.get("solve_seconds") or t.get("solve", 0.0)
         lines.append(
-            f"| {r['n_grains']} | {r.get('engine', 'serial')} | {r.get('ranks', 1)} | {r['solver']} | "
+            f"| {r['n_grains']} | {r.get('engine', 'serial')} | {r.get('ranks', 1)} | {r.get('grid', '')} | "
+            f"{r['solver']} | "
             f"{r['iterations']} | {t.get('read', 0):.2f} | {t.get('units', 0):.2f} | {t.get('conductances', 0):.2f} | "
             f"{t.get('components', 0):.2f} | {t.get('assembly', 0):.2f} | {setup:.2f} | {solve:.2f} | "
             f"{t.get('analysis', 0):.2f} | **{r['seconds']:.2f}** | {r['wall_seconds']:.1f} | {mem} | "
@@ -115,6 +119,9 @@ def main(argv=None):
     ap.add_argument("--ranks", default="1,2")
     ap.add_argument("--solvers", default="auto,sa", help="PETSc engine preconditioners (auto: hypre; sa: GAMG)")
     ap.add_argument("--serial-solver", default="auto")
+    ap.add_argument("--grids", default="auto,1x1x2",
+                    help="grids of the multi-rank runs (auto: the engine's choice; a grid whose rank count differs "
+                         "from the run's is skipped)")
     ap.add_argument("--out", type=Path, default=HERE / "petsc_scaling.md")
     ap.add_argument("--overwrite", action="store_true")
     a = ap.parse_args(argv)
@@ -130,8 +137,11 @@ def main(argv=None):
         rows.append({k: ref[k] for k in KEEP + ("reference",) if k in ref})
         print(table(rows[-1:]), flush=True)
         for solver in a.solvers.split(","):
-            for ranks in (int(r) for r in a.ranks.split(",")):
-                d = run_petsc(path, a.venv, ranks, solver)
+            for ranks, grid in ((int(r), g) for r in a.ranks.split(",") for g in
+                                (["auto"] if int(r) == 1 else a.grids.split(","))):
+                if grid != "auto" and int(np.prod([int(v) for v in grid.split("x")])) != ranks:
+                    continue
+                d = run_petsc(path, a.venv, ranks, solver, grid)
                 d["reference"] = ref_keys
                 d["file_MB"] = path.stat().st_size / 1e6
                 rows.append({k: d[k] for k in KEEP + ("reference", "engine", "file_MB") if k in d})
@@ -140,7 +150,7 @@ def main(argv=None):
         "# PETSc engine against the serial engine: keff, time and memory per rank",
         "",
         f"Command: `python benchmarks/petsc_scaling.py --venv V --sizes {a.sizes} --ranks {a.ranks} "
-        f"--solvers {a.solvers}`",
+        f"--solvers {a.solvers} --grids {a.grids}`",
         f"Machine: {platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}; "
         f"{time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}.",
         "",
