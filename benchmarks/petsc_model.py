@@ -146,6 +146,18 @@ def main(argv=None):
             lines.append(f"| {c['N']} | {c['P']} | {c['h']:.3f} | {c['grain'][0]:.2f} / {c['grain'][1]:.2f} | "
                          f"{c['solver'][0]:.2f} / {c['solver'][1]:.2f} | {c['memory'][0]:.0f} / "
                          f"{c['memory'][1]:.0f} |")
+        ranks_file = a.data.with_name("petsc_ranks.json")
+        if ranks_file.exists():  # 1-8 ranks (oversubscribed: memory and iterations, not time)
+            more = [r for r in json.loads(ranks_file.read_text())["rows"] if r["solver"] == solver]
+            lines += ["", "Memory per rank and CG iterations on 1-8 ranks (petsc_ranks.json; more ranks than cores, so no "
+                      "times):", "", "| ranks | grid | halo/owned (largest) | peak MB per rank: model / measured (max) "
+                      "| CG iterations |", "|---|---|---|---|---|"]
+            for r in more:
+                h = max(b / o for o, b in zip(r["owned_grains"], r["halo_grains"]) if o)
+                n = max(o + b for o, b in zip(r["owned_grains"], r["halo_grains"]))
+                model_mb = m.memory[0] + m.memory[1] * n
+                lines.append(f"| {r['ranks']} | {r['grid']} | {h:.3f} | {model_mb:.0f} / {max(r['peak_memory_mb']):.0f} "
+                             f"| {r['iterations']} |")
         lines += ["", f"Projection, {a.grains_per_rank:.0e} owned grains per rank (P = N / that), a cubic bed "
                   "(side in grain diameters d), heat along one edge:", "",
                   "| grains | ranks | bed side [d] | decomposition | block [d] | halo/owned (busiest rank) | grains per "
