@@ -137,7 +137,8 @@ def main(argv=None):
                   f"grains; solver (set-up + solve) {m.solve[0]:.2f} s + {m.solve[1] * 1e6:.2f} s per 1e6 rows "
                   f"(CG iterations {m.iterations}, the same at both sizes); peak memory {m.memory[0]:.0f} MB + "
                   f"{m.memory[1] * 1e6 / 1024:.2f} GB per 1e6 grains; text dump {m.bytes_per_grain:.0f} B per grain, "
-                  f"parsed (and validated) at {m.read_rate / 1e6:.0f} MB/s per rank.", "",
+                  f"read, exchanged and validated at {m.read_rate / 1e6:.0f} MB/s per rank (the read stage; parsing alone is "
+                  "~0.5-0.7 s of it per 1e6 grains, petsc_read.md).", "",
                   "Check against every measured run (the 2-rank rows are predictions from the 1-rank fit and the "
                   "measured halo, kappa = 0):", "",
                   "| grains | ranks | halo/owned (largest) | grain stages s: model / measured | solver s: model / "
@@ -162,7 +163,7 @@ def main(argv=None):
                   "(side in grain diameters d), heat along one edge:", "",
                   "| grains | ranks | bed side [d] | decomposition | block [d] | halo/owned (busiest rank) | grains per "
                   "rank | peak GB per rank | grain stages s | solver s, kappa 0.1 / 0.5 | text dump GB | "
-                  "parse s per rank |", "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+                  "read stage s per rank |", "|---|---|---|---|---|---|---|---|---|---|---|---|"]
         for N in (1e7, 1e8, 1e9):
             P = max(1, int(round(N / a.grains_per_rank)))
             L = bed_side(N)

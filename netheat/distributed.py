@@ -21,6 +21,7 @@ petsc4py and mpi4py are imported inside the functions that need them: importing 
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import re
 import resource
@@ -42,6 +43,7 @@ from .hertz import hertz_radius_scale, sim_modulus
 from .io import read_packing, sniff_format
 from .io._common import grain_lines
 from .io.dump_parts import read_dump_part
+from .io.npy import read_npy_part
 from .keff import DEFAULT_TOL, check_delta_T, linear_start, unit_heat, walled_summary_head
 from .materials import Gas, Mixture, Solid
 from .packing import MAX_COORDINATE, Packing, axis_index
@@ -428,13 +430,21 @@ def _check_orthogonal(box, size: int, path):
                          field="BOX BOUNDS", value="triclinic", path=path)
 
 
+def _file_lines(part, ids, line_of_row):
+    """:func:`netheat.io._common.grain_lines` for a part with file lines (a text dump); nothing for a binary one."""
+    if part.lines is None:
+        return contextlib.nullcontext()
+    return grain_lines(ids, line_of_row, part.path, part.atoms_line)
+
+
 def _duplicate_ids(comm, part, path):
     """The serial reader's duplicate-id error, over all ranks: each id is checked on rank id % size."""
     size = comm.size
     dest = part.ids % size
     order = np.argsort(dest, kind="stable")
     cuts = np.searchsorted(dest[order], np.arange(size + 1))
-    got = comm.alltoall([(part.ids[order[cuts[r]:cuts[r + 1]]], part.lines[order[cuts[r]:cuts[r + 1]]])
+    lines = part.lines if part.lines is not None else np.full(part.n, -1, np.int64)
+    got = comm.alltoall([(part.ids[order[cuts[r]:cuts[r + 1]]], lines[order[cuts[r]:cuts[r + 1]]])
                          for r in range(size)])
     ids = np.concatenate([g[0] for g in got])
     lines = np.concatenate([g[1] for g in got])
@@ -446,7 +456,7 @@ def _duplicate_ids(comm, part, path):
     if ids.size:
         lines = np.concatenate([f[1] for f in found])
         dup = np.unique(ids)
-        with grain_lines(ids, lambda row: int(lines[row]), path, part.atoms_line):
+        with _file_lines(part, ids, lambda row: int(lines[row])):
             raise InputError(f"duplicate grain ids: {format_ids(dup)}", field="id", ids=dup, value=dup[0],
                              path=str(path))
 
@@ -459,7 +469,7 @@ def _bad_grains(part, path):
         | ~np.isfinite(rad) | ~(rad > 0)
     k = np.flatnonzero(bad)
     if k.size:
-        with grain_lines(part.ids[k], lambda row: int(part.lines[k[row]]), path, part.atoms_line):
+        with _file_lines(part, part.ids[k], lambda row: int(part.lines[k[row]])):
             Packing(pos[k], rad[k], box=part.box, ids=part.ids[k], types=part.types[k], source=str(path),
                     **part.options)
 
@@ -494,7 +504,8 @@ def piece_from_part(comm, part, axis="z", grid=None) -> Piece:
     order = np.argsort(dest, kind="stable")
     src, dest = src[order], dest[order]
     bounds = np.searchsorted(dest, np.arange(size + 1))
-    ints = np.column_stack([part.first_row + np.arange(part.n), part.ids, types, part.lines])
+    lines = part.lines if part.lines is not None else np.full(part.n, -1, np.int64)
+    ints = np.column_stack([part.first_row + np.arange(part.n), part.ids, types, lines])
     flts = np.column_stack([part.positions, part.radii])
     got = comm.alltoall([(ints[src[bounds[r]:bounds[r + 1]]], flts[src[bounds[r]:bounds[r + 1]]])
                          for r in range(size)])
@@ -507,7 +518,7 @@ def piece_from_part(comm, part, axis="z", grid=None) -> Piece:
 
     def build():
         ids = ints[:, 1]
-        with grain_lines(ids, lambda row: int(ints[row, 3]), path, part.atoms_line):
+        with _file_lines(part, ids, lambda row: int(ints[row, 3])):
             return Packing(flts[:, :3], flts[:, 3], box=part.box, ids=ids, types=ints[:, 2], source=str(path),
                            **part.options)
 
@@ -522,7 +533,8 @@ def read_piece(path, comm, axis="z", frame: int = -1, max_overlap=None, grid=Non
     """This rank's :class:`Piece` of a packing file; every rank of ``comm`` calls it.
 
     A LAMMPS text dump is read in parts (:func:`netheat.io.dump_parts.read_dump_part`): each rank parses
-    1/size of the atom table and keeps only its slab and halo, so no rank holds the whole packing. Other formats
+    1/size of the atom table and keeps only its block and halo, so no rank holds the whole packing; a ``.npy``
+    packing likewise, by row ranges without parsing (:func:`netheat.io.npy.read_npy_part`). Other formats
     are read whole by every rank (:func:`netheat.read_packing`), then cut (:func:`piece_from_packing`). The
     errors are the serial reader's, on every rank.
 
@@ -538,8 +550,9 @@ def read_piece(path, comm, axis="z", frame: int = -1, max_overlap=None, grid=Non
     'Packing(n_grains=12, container=box, periodic=fff, walls=0, r=[0.001, 0.001] m)'
     """
     fmt = collective(comm, sniff_format, path)
-    if fmt == "dump":
-        part = read_dump_part(path, comm, frame=frame, max_overlap=max_overlap)
+    if fmt in ("dump", "npy"):
+        part = read_dump_part(path, comm, frame=frame, max_overlap=max_overlap) if fmt == "dump" else \
+            read_npy_part(path, comm, max_overlap=max_overlap)
         return piece_from_part(comm, part, axis, grid)
     pk = collective(comm, read_packing, path, frame=frame, max_overlap=max_overlap)
     return piece_from_packing(comm, pk, axis, grid)

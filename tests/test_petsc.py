@@ -195,3 +195,15 @@ def test_an_error_on_one_rank_reaches_every_rank():
                        timeout=120, env=ENV)
     assert p.returncode == 0, p.stderr
     assert p.stdout.strip() == "[(0, 2), (1, 2)]"
+
+
+def test_binary_rows_read_by_ranges(bed, tmp_path):
+    """netheat's .npy rows: each rank reads the bytes of its rows only; the same keff as the dump's."""
+    npy = tmp_path / "bed.npy"
+    nh.write_packing(nh.read_packing(bed), npy)
+    ref = serial(bed)
+    rc, out, err = run_mpi(2, npy, "--json")
+    assert rc == 0, err
+    d = json.loads(out)
+    assert sum(d["table_bytes_read"]) == 48 * d["n_grains"]
+    assert close(d["keff_inflow"], ref.keff_inflow) and close(d["keff_gradient"], ref.keff_gradient)

@@ -15,11 +15,11 @@ import sys
 from .._util import mpi_rank
 from .._version import __version__
 from ..errors import NetheatError
-from . import demo, keff, pack, structure
+from . import convert, demo, keff, pack, structure
 from ._common import Parser, one_line, print_result
 
 #: The command modules, in the order ``netheat --help`` lists them.
-COMMANDS = (keff, demo, structure, pack)
+COMMANDS = (keff, demo, structure, pack, convert)
 
 
 def build_parser() -> argparse.ArgumentParser:

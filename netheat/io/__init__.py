@@ -1,7 +1,8 @@
 """Readers and writers of packings and results.
 
 ``read_packing`` picks the reader from the extension or the first line: LAMMPS dumps and data files use
-netheat's own float64 parsers; anything else goes through MDAnalysis (float32, with a warning).
+netheat's own float64 parsers, ``.npy`` files are netheat's binary rows (:mod:`netheat.io.npy`); anything else
+goes through MDAnalysis (float32, with a warning).
 """
 
 from __future__ import annotations
@@ -13,10 +14,12 @@ from ._common import atomic_write_bytes, atomic_write_text, check_writable, read
 from .lammps_data import read_data, write_data
 from .lammps_dump import dump_frames, format_dump, read_dump, write_dump
 from .mdanalysis import Float32Warning, read_mdanalysis
+from .npy import read_npy, write_npy
 from .._util import reuse_freed_memory
 
 DUMP_EXT = (".dump", ".lammpstrj", ".lammpsdump")
 DATA_EXT = (".data", ".lmp", ".lammps")
+NPY_EXT = (".npy",)
 
 
 def sniff_format(path) -> str:
@@ -27,6 +30,8 @@ def sniff_format(path) -> str:
         return "dump"
     if suf in DATA_EXT:
         return "data"
+    if suf in NPY_EXT:
+        return "npy"
     try:
         with open(p) as fh:
             first = fh.readline()
@@ -49,7 +54,7 @@ def read_packing(path, format=None, frame=-1, max_overlap=None, sidecar=True, **
     Parameters
     ----------
     path : str or Path
-    format : {'dump', 'data'} or an MDAnalysis format name, optional
+    format : {'dump', 'data', 'npy'} or an MDAnalysis format name, optional
         Default: from the extension or the first line.
     frame : int
         Dump frame (default the last).
@@ -71,22 +76,27 @@ def read_packing(path, format=None, frame=-1, max_overlap=None, sidecar=True, **
     fmt = format or sniff_format(path)
     if fmt == "dump":
         return read_dump(path, frame=frame, max_overlap=max_overlap, sidecar=sidecar)
+    if fmt == "npy":
+        return read_npy(path, max_overlap=max_overlap)
     if fmt == "data":
         return read_data(path, periodic=kwargs.pop("periodic", None), max_overlap=max_overlap, sidecar=sidecar)
     return read_mdanalysis(path, format=None if fmt == "mdanalysis" else fmt, max_overlap=max_overlap, **kwargs)
 
 
 def write_packing(packing, path, overwrite=False, **kwargs):
-    """Write a packing losslessly (%.17g): a LAMMPS data file for .data/.lmp, otherwise a LAMMPS dump.
+    """Write a packing losslessly: a LAMMPS data file for .data/.lmp, netheat's binary rows for .npy (48 bytes per
+    grain, read by row ranges on MPI ranks), otherwise a LAMMPS dump (%.17g).
 
     The container, walls and metadata go into the JSON sidecar ``PATH.json``. Writes are atomic and refuse to
     replace an existing file unless ``overwrite=True``.
     """
     if Path(path).suffix.lower() in DATA_EXT:
         return write_data(packing, path, overwrite=overwrite, **kwargs)
+    if Path(path).suffix.lower() in NPY_EXT:
+        return write_npy(packing, path, overwrite=overwrite, **kwargs)
     return write_dump(packing, path, overwrite=overwrite, **kwargs)
 
 
-__all__ = ["read_packing", "write_packing", "read_dump", "write_dump", "read_data", "write_data",
+__all__ = ["read_packing", "write_packing", "read_dump", "write_dump", "read_data", "write_data", "read_npy", "write_npy",
            "read_mdanalysis", "dump_frames", "format_dump", "sniff_format", "sidecar_path", "read_sidecar",
            "write_sidecar", "atomic_write_text", "atomic_write_bytes", "check_writable", "Float32Warning"]

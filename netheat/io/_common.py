@@ -19,7 +19,9 @@ from ..packing import Cylinder, PlaneWall
 SIDECAR_FORMAT = "netheat-packing"
 #: 2: the sidecar records the size and CRC-32 of the packing file it belongs to. 1 (no check) is still read.
 SIDECAR_VERSION = 2
-_SIDECAR_KEYS = {"format", "version", "periodic", "container", "walls", "max_overlap", "metadata", "data"}
+#: 3: the sidecar may also record the box (``box``: lo, hi, tilt), for packing files that cannot hold it (.npy).
+SIDECAR_VERSION_BOX = 3
+_SIDECAR_KEYS = {"format", "version", "periodic", "container", "walls", "max_overlap", "metadata", "data", "box"}
 
 
 def sidecar_path(path) -> Path:
@@ -161,12 +163,13 @@ def crc32_combine(crc1: int, crc2: int, len2: int) -> int:
     return crc1 ^ crc2
 
 
-def sidecar_dict(packing, data: bytes | None = None) -> dict:
-    """What the sidecar stores: everything a packing file format cannot hold, and the signature of ``data``."""
+def sidecar_dict(packing, data: bytes | None = None, box: bool = False) -> dict:
+    """What the sidecar stores: everything a packing file format cannot hold (with ``box``, the box too), and the
+    signature of ``data``."""
     c = packing.container
     d = {
         "format": SIDECAR_FORMAT,
-        "version": SIDECAR_VERSION,
+        "version": SIDECAR_VERSION_BOX if box else SIDECAR_VERSION,
         "periodic": list(packing.box.periodic),
         "container": None if c is None else {"kind": "cylinder", "radius": c.radius, "center": list(c.center),
                                              "axis": "xyz"[c.axis]},
@@ -174,6 +177,10 @@ def sidecar_dict(packing, data: bytes | None = None) -> dict:
         "max_overlap": packing.max_overlap,
         "metadata": _jsonable(packing.metadata),
     }
+    if box:
+        b = packing.box
+        d["box"] = {"lo": [float(v) for v in b.lo], "hi": [float(v) for v in b.hi],
+                    "tilt": [float(v) for v in b.tilt]}
     if data is not None:
         d["data"] = data_signature(data)
     return d
@@ -203,8 +210,9 @@ def check_writable(path, overwrite: bool) -> None:
             _refuse_existing(p)
 
 
-def write_pair(packing, path, text: str, overwrite: bool = False) -> Path:
-    """Write a packing file's ``text`` and its sidecar, each atomically, the sidecar first.
+def write_pair(packing, path, text, overwrite: bool = False, box: bool = False) -> Path:
+    """Write a packing file's ``text`` (str or bytes) and its sidecar, each atomically, the sidecar first
+    (with ``box``, the sidecar records the box).
 
     The sidecar records the file's size and CRC-32, so a pair cut by a kill between the two writes (a new
     sidecar beside the old file) is refused when read instead of mixing two packings. Without ``overwrite``
@@ -212,9 +220,9 @@ def write_pair(packing, path, text: str, overwrite: bool = False) -> Path:
     """
     p = Path(path)
     check_writable(p, overwrite)
-    data = text.encode("utf-8")
+    data = text.encode("utf-8") if isinstance(text, str) else bytes(text)
     sc = sidecar_path(p)
-    atomic_write_text(sc, json.dumps(sidecar_dict(packing, data), indent=2) + "\n", overwrite)
+    atomic_write_text(sc, json.dumps(sidecar_dict(packing, data, box), indent=2) + "\n", overwrite)
     try:
         atomic_write_bytes(p, data, overwrite)
     except BaseException:
@@ -259,10 +267,18 @@ def _parse_sidecar(d, sp) -> dict:
         raise InputError(f"unknown sidecar key(s) {', '.join(map(repr, unknown))}; known: "
                          f"{', '.join(sorted(_SIDECAR_KEYS))}", field=unknown[0], path=sp)
     version = _number(d.get("version"), "version", sp, 1, integer=True)
-    if version > SIDECAR_VERSION:
-        raise InputError(f"sidecar version {version} is newer than this netheat reads ({SIDECAR_VERSION})",
+    if version > SIDECAR_VERSION_BOX:
+        raise InputError(f"sidecar version {version} is newer than this netheat reads ({SIDECAR_VERSION_BOX})",
                          field="version", value=version, path=sp)
-    out = {"metadata": {}, "walls": (), "container": None, "max_overlap": None, "periodic": None, "data": None}
+    out = {"metadata": {}, "walls": (), "container": None, "max_overlap": None, "periodic": None, "data": None,
+           "box": None}
+    bx = d.get("box")
+    if bx is not None:
+        if not (isinstance(bx, dict) and set(bx) == {"lo", "hi", "tilt"}
+                and all(isinstance(bx[k], list) and len(bx[k]) == 3 for k in bx)):
+            raise InputError(f"sidecar key box must be {{'lo', 'hi', 'tilt'}}, three numbers each, got {bx!r}",
+                             field="box", value=plain(bx), path=sp)
+        out["box"] = {k: [_number(v, f"box.{k}", sp) for v in bx[k]] for k in ("lo", "hi", "tilt")}
     per = d.get("periodic")
     if per is not None:
         if not (isinstance(per, list) and len(per) == 3 and all(isinstance(v, bool) for v in per)):
