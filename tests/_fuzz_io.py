@@ -366,11 +366,55 @@ def sidecar_case(data, workdir) -> tuple:
                     sidecar=path + ".json")
 
 
-CASES = {"dump": dump_case, "data": data_case, "sidecar": sidecar_case}
+def dump_parts_case(data, workdir) -> tuple:
+    """The parallel reader of the PETSc engine (netheat.distributed.read_piece) on 2 and 3 thread ranks against
+    the serial reader, on the same edited dump: both refuse (every rank, rank 0 with a file and line), or both
+    accept the same grains, each owned by one rank."""
+    from netheat.distributed import read_piece
+    from netheat.errors import NetheatError
+    from threadcomm import run_ranks
+    text, expected, frame = data.draw(dump_text())
+    text, edits = data.draw(edit_text(text))
+    path = os.path.join(workdir, "parts.dump")
+    with open(path, "w", encoding="utf-8", newline="") as fh:
+        fh.write(text)
+    outcome, detail = classify(lambda: nh.read_packing(path, frame=frame), path, text, expected, edits)
+    if outcome == "other":
+        return outcome, detail
+    serial = nh.read_packing(path, frame=frame) if outcome == "accepted" else None
+    if serial is not None and (all(serial.box.periodic) or serial.n_grains < 3):
+        return outcome, detail  # no walled axis to cut along, or fewer grains than ranks
+    axis = "xyz"[serial.box.periodic.index(False)] if serial is not None else "z"
+    for size in (2, 3):
+        got = run_ranks(size, lambda c: read_piece(path, c, axis=axis, frame=frame))
+        if serial is None:
+            if not all(isinstance(g, NetheatError) for g in got):
+                return "other", f"{size} ranks accepted what the serial reader refused ({detail}): {got}"
+            first = got[0]
+            if isinstance(first, nh.InputError) and (first.path not in (path, path + ".json")):
+                return "other", f"{size} ranks: an error without the file: {first!r}"
+            continue
+        if any(isinstance(g, BaseException) for g in got):
+            bad = next(g for g in got if isinstance(g, BaseException))
+            if isinstance(bad, nh.InputError) and "periodic" in str(bad):
+                continue  # the heat axis chosen above is walled; another periodic axis cut too finely
+            return "other", f"{size} ranks refused what the serial reader accepted: {bad!r}"
+        owned = np.sort(np.concatenate([g.glob[g.is_owned] for g in got]))
+        if owned.tolist() != list(range(serial.n_grains)):
+            return "other", f"{size} ranks: grains not owned exactly once"
+        for g in got:
+            if not (np.array_equal(g.packing.positions, serial.positions[g.glob])
+                    and np.array_equal(g.packing.ids, serial.ids[g.glob])):
+                return "other", f"{size} ranks: a piece differs from the serial packing"
+    return outcome, detail
+
+
+CASES = {"dump": dump_case, "data": data_case, "sidecar": sidecar_case, "dump_parts": dump_parts_case}
 
 
 def new_workdir():
     return tempfile.mkdtemp(prefix="netheat-fuzz-")
 
 
-__all__ = ["CASES", "classify", "dump_case", "data_case", "sidecar_case", "new_workdir", "format_dump"]
+__all__ = ["CASES", "classify", "dump_case", "data_case", "sidecar_case", "dump_parts_case", "new_workdir",
+           "format_dump"]

@@ -2,6 +2,7 @@
 file and field, and the row-range reader of the PETSc engine against the serial reader on 1-4 thread ranks."""
 
 import json
+import os
 
 import numpy as np
 import pytest
@@ -122,3 +123,52 @@ def test_convert_command(packs, tmp_path, capsys):
     before = back.read_bytes()
     assert main(["convert", str(dump), str(back)]) == 2  # never replaced without --overwrite
     assert "exists" in capsys.readouterr().err and back.read_bytes() == before
+
+
+def test_fuzz_binary_rows(tmp_path_factory):
+    """Random byte edits of a .npy packing (the sidecar's signature rewritten so the edits reach the parser):
+    a valid Packing or an InputError naming the file, on 1 and 2 ranks alike; nothing else."""
+    import io
+    import zlib
+    from hypothesis import HealthCheck, given, settings
+    from hypothesis import strategies as st
+
+    d = tmp_path_factory.mktemp("npyfuzz")
+    src = nh.write_packing(nh.gallery.simple_cubic((2, 2, 3), 1e-3, gap=1e-6), d / "src.npy")
+    raw, side = src.read_bytes(), json.loads((d / "src.npy.json").read_text())
+    counter = iter(range(10 ** 6))
+
+    @settings(max_examples=int(os.environ.get("NETHEAT_FUZZ_EXAMPLES", "150")), deadline=None,
+              derandomize=not os.environ.get("NETHEAT_FUZZ_RANDOM"), database=None,
+              suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture])
+    @given(st.lists(st.tuples(st.sampled_from(["flip", "cut", "append", "set"]), st.integers(0, len(raw) - 1),
+                              st.integers(0, 255)), min_size=1, max_size=4))
+    def run(edits):
+        data = bytearray(raw)
+        for op, at, val in edits:
+            at = min(at, max(len(data) - 1, 0))
+            if op == "flip" and data:
+                data[at] ^= 1 << (val % 8)
+            elif op == "cut":
+                del data[at:]
+            elif op == "append":
+                data += bytes([val]) * (1 + val % 48)
+            elif data:
+                data[at] = val
+        p = d / f"f{next(counter)}.npy"
+        p.write_bytes(bytes(data))
+        (d / (p.name + ".json")).write_text(json.dumps(dict(side, data={"bytes": len(data),
+                                                                         "crc32": zlib.crc32(bytes(data))})))
+        try:
+            serial = nh.read_packing(p)
+        except nh.InputError as exc:
+            assert p.name in str(exc) and "Traceback" not in str(exc)
+            serial = exc
+        got = run_ranks(2, lambda c: read_piece(p, c))
+        if isinstance(serial, nh.InputError):
+            assert all(isinstance(g, NetheatError) for g in got), got
+        else:
+            assert not any(isinstance(g, BaseException) for g in got), got
+            assert sum(g.n_owned for g in got) == serial.n_grains
+
+    run()

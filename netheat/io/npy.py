@@ -58,8 +58,8 @@ def _header(fh, path):
         major, _ = np.lib.format.read_magic(fh)
         read = np.lib.format.read_array_header_1_0 if major == 1 else np.lib.format.read_array_header_2_0
         shape, fortran, dtype = read(fh)
-    except (ValueError, OSError) as exc:
-        raise InputError(f"not a NumPy .npy file: {exc}", field="format", path=path) from None
+    except Exception as exc:  # noqa: BLE001 - numpy's header parser raises ValueError, SyntaxError, TokenError ...
+        raise InputError(f"not a NumPy .npy file: {type(exc).__name__}: {exc}", field="format", path=path) from None
     if dtype.names is None or len(shape) != 1:
         raise InputError(f"a .npy packing holds one row per grain with the fields {', '.join(DTYPE.names)}; this "
                          f"file has dtype {dtype} and shape {shape}", field="dtype", value=str(dtype), path=path)
