@@ -51,20 +51,19 @@ def accommodation(m_s: float, m_g: float):
 
 def _mean_gap_term(r_k, r_eff, r_cont):
     """Per-grain L_f term r_k[(t_e - t_c) - (sin t_e - sin t_c)]/(t_e - t_c), t_e = asin(r_eff/r_k),
-    t_c = asin(r_cont/r_k) (model.md section 4) [m]. r_k = inf (a wall) contributes 0."""
+    t_c = asin(r_cont/r_k) (model.md section 4) [m]. r_k = inf (a wall) contributes 0.
+
+    Computed on whole arrays, without masks (a wall gives 0/0, replaced by 0): the masked copies cost ~5x the time
+    of the arithmetic on a first call, most of it faulting in fresh memory (benchmarks/petsc_scaling.md).
+    """
     r_k = np.asarray(r_k, dtype=np.float64)
-    out = np.zeros(np.broadcast(r_k, r_eff, r_cont).shape)
-    fin = np.isfinite(r_k) & np.ones_like(out, bool)
-    rk = np.broadcast_to(r_k, out.shape)[fin]
-    se = np.minimum(np.broadcast_to(r_eff, out.shape)[fin] / rk, 1.0)
-    sc = np.minimum(np.broadcast_to(r_cont, out.shape)[fin] / rk, se)
-    te, tc = np.arcsin(se), np.arcsin(sc)
-    span = te - tc
     with np.errstate(invalid="ignore", divide="ignore"):
-        val = rk * (span - (se - sc)) / span
+        se = np.minimum(r_eff / r_k, 1.0)
+        sc = np.minimum(r_cont / r_k, se)
+        span = np.arcsin(se) - np.arcsin(sc)
+        val = r_k * (span - (se - sc)) / span
     # A contact disc as wide as the outer radius leaves no gas region: L_f -> 0.
-    out[fin] = np.where(span > 0, val, 0.0)
-    return out
+    return np.where((span > 0) & np.isfinite(r_k), val, 0.0)
 
 
 def feature_length(r_i, r_j, r_eff, r_cont, gap, wall_includes_h: bool = True):
