@@ -1,15 +1,16 @@
-"""The walled steady solve on PETSc over MPI ranks: one slab of grains per rank (``netheat keff --engine petsc``).
+"""The walled steady solve on PETSc over MPI ranks: one block of grains per rank (``netheat keff --engine petsc``).
 
 Each rank reads its part of the packing file (:func:`read_piece`; a LAMMPS dump in 1/size parts, see
-:mod:`netheat.io.dump_parts`), keeps the grains of its slab along the heat axis plus a halo of width
-(2 r_max)(1 + eta) (:class:`Piece`), finds the contact units of those grains with netheat's own
-:func:`~netheat.contact_units.find_units` and :func:`~netheat.conductance.conductances`, and fills its own rows of
-one PETSc MPIAIJ matrix: the system A theta = g_hot of :func:`netheat.keff.walled_from_units`, with the Dirichlet
-walls on the right-hand side as :func:`netheat.network.assemble` puts them. CG with hypre BoomerAMG (or GAMG, or
-Jacobi) solves it. docs/petsc.md describes the decomposition, the measurements and what is not done yet.
+:mod:`netheat.io.dump_parts`, or a ``.npy`` by row ranges, :mod:`netheat.io.npy`), keeps the grains of its block
+plus a halo of width (2 r_max)(1 + eta) (:class:`Piece`), finds the contact units of those grains with netheat's
+own :func:`~netheat.contact_units.find_units` and :func:`~netheat.conductance.conductances`, and fills its own rows
+of one PETSc MPIAIJ matrix: the system A theta = g_hot of :func:`netheat.keff.walled_from_units`, with the
+Dirichlet walls on the right-hand side as :func:`netheat.network.assemble` puts them. CG with hypre BoomerAMG (or
+GAMG, or Jacobi) solves it. docs/petsc.md describes the decomposition, the measurements and what is not done yet.
 
-Decomposition (:func:`slab_cuts`): cut k is the ceil(k N / size)-th smallest coordinate on the heat axis; rank r
-owns the grains with cuts[r - 1] < z <= cuts[r]. Rows are numbered rank by rank, and within a rank in file order,
+Decomposition (:class:`Grid`, :func:`choose_grid`): the ranks form a px x py x pz grid, slabs along the heat axis
+unless the bed is better cut otherwise; each cut axis is cut at equal-count coordinates (:func:`slab_cuts`: cut k
+is the ceil(k N / p)-th smallest coordinate). Rows are numbered rank by rank, and within a rank in file order,
 so each rank owns a contiguous block of rows: the matrix is the serial one with its rows and columns permuted. A
 unit belongs to the rank owning its lower-index grain (in file order), a wall unit to its grain's owner, so each
 unit is counted once; a rank also finds the units of its grains owned by its neighbours, because a row needs them.
@@ -73,7 +74,13 @@ INSTALL_HINT = ("the PETSc engine needs petsc4py and mpi4py built against one MP
 # ------------------------------------------------------------------------------------------ decomposition
 def halo_width(r_max: float, eta: float = ETA) -> float:
     """(2 r_max)(1 + eta) [m], with a relative margin of 1e-9: a unit joins centres at most
-    r_i + r_j + eta r_ij <= (2 + eta) r_max apart, so every partner of a grain lies within this of it."""
+    r_i + r_j + eta r_ij <= (2 + eta) r_max apart, so every partner of a grain lies within this of it.
+
+    Examples
+    --------
+    >>> round(halo_width(1e-3) / 1e-3, 6)
+    3.0
+    """
     return 2.0 * float(r_max) * (1.0 + float(eta)) * (1.0 + 1e-9)
 
 
@@ -152,7 +159,13 @@ def slab_cuts(comm, z, size: int | None = None) -> np.ndarray:
 
 def slab_owner(cuts, z) -> np.ndarray:
     """The block along one axis holding each coordinate: k with cuts[k - 1] < z <= cuts[k]; NaN goes to block 0
-    (rank 0 then reports it)."""
+    (rank 0 then reports it).
+
+    Examples
+    --------
+    >>> slab_owner([0.2, 0.5], [0.1, 0.2, 0.3, 0.9, np.nan]).tolist()
+    [0, 0, 1, 2, 0]
+    """
     z = np.asarray(z, np.float64)
     return np.where(np.isnan(z), 0, np.searchsorted(cuts, z, side="left")).astype(np.int64)
 
@@ -206,6 +219,16 @@ class Grid:
     Rank (ix * py + iy) * pz + iz owns the grains with cuts[a][i_a - 1] < x_a <= cuts[a][i_a] on every axis a.
     ``shape`` (1, 1, size) with the heat axis z are slabs. On a periodic axis coordinates are taken in [lo, hi)
     and the blocks at both ends are neighbours.
+
+    Examples
+    --------
+    >>> g = Grid((2, 1, 1), (np.array([0.5]), np.zeros(0), np.zeros(0)), (True, False, False), np.zeros(3),
+    ...          np.ones(3))
+    >>> g.owner([[0.2, 0.5, 0.5], [0.7, 0.5, 0.5]]).tolist()
+    [0, 1]
+    >>> row, rank = g.destinations([[0.05, 0.5, 0.5]], halo=0.1)   # near x = 0: in block 1's halo too (periodic)
+    >>> rank.tolist()
+    [1, 0]
     """
 
     shape: tuple
@@ -289,7 +312,15 @@ class Grid:
 def make_grid(comm, positions, box, heat_axis: int, halo: float, shape=None, lengths=None) -> Grid:
     """The :class:`Grid` of ``comm``'s ranks: ``shape`` (px, py, pz), or the one :func:`choose_grid` picks; the
     cuts of each axis from the coordinates each rank passes (its own share of the grains, periodic coordinates in
-    the box)."""
+    the box).
+
+    Examples
+    --------
+    >>> import netheat as nh
+    >>> pk = nh.gallery.simple_cubic((2, 2, 6), radius=1e-3)
+    >>> make_grid(SelfComm(), pk.positions, pk.box, 2, halo_width(1e-3)).describe()
+    '1x1x1'
+    """
     size = comm.size
     lengths = box.lengths if lengths is None else lengths
     if shape is None:
@@ -478,7 +509,17 @@ def piece_from_part(comm, part, axis="z", grid=None) -> Piece:
     """This rank's :class:`Piece` from the rows it read (:func:`netheat.io.dump_parts.read_dump_part`): the ids
     checked for duplicates across ranks, the slab cuts found, and every row sent to each rank whose slab or halo
     holds it (one all-to-all exchange); then the rank's grains become a validated Packing (with file lines in
-    its errors)."""
+    its errors).
+
+    Examples
+    --------
+    >>> import tempfile, os, netheat as nh
+    >>> from netheat.io.dump_parts import read_dump_part
+    >>> p = nh.write_packing(nh.gallery.chain(4, 1e-3, gap=1e-6), os.path.join(tempfile.mkdtemp(), "c.dump"))
+    >>> pc = piece_from_part(SelfComm(), read_dump_part(p, SelfComm()))
+    >>> pc.n_owned, pc.glob.tolist()
+    (4, [0, 1, 2, 3])
+    """
     a = axis_index(axis)
     path = part.path
     size, rank = comm.size, comm.rank
@@ -618,7 +659,16 @@ class LocalScene:
 
 def piece_walls(comm, piece: Piece, walls: str = "box") -> ThermalWalls:
     """The thermal walls of the whole packing (tangent walls at its outermost grain surfaces, found across
-    ranks), checked against this rank's grains as :func:`netheat.contact_units.thermal_walls` checks them."""
+    ranks), checked against this rank's grains as :func:`netheat.contact_units.thermal_walls` checks them.
+
+    Examples
+    --------
+    >>> import netheat as nh
+    >>> pc = piece_from_packing(SelfComm(), nh.gallery.chain(3, 1e-3, gap=0.0))
+    >>> tw = piece_walls(SelfComm(), pc, "tangent")
+    >>> round(tw.cold, 9), round(tw.hot, 9)
+    (0.0, 0.006)
+    """
     a = piece.axis
     extent = None
     if walls == "tangent":
@@ -855,7 +905,7 @@ class DistributedResult(Result):
     def summary(self) -> str:
         d = self.to_dict()
         return "\n".join(walled_summary_head(d) + [
-            f"solver {d['solver']} on {d['ranks']} ranks: {d['iterations']} iterations, residual "
+            f"solver {d['solver']} on {d['ranks']} ranks (grid {d['grid']}): {d['iterations']} iterations, residual "
             f"{d['residual']:.2e}, {d['solve_seconds']:.3f} s + set-up {d['setup_seconds']:.3f} s (total "
             f"{d['seconds']:.3f} s); halo {d['halo_fraction']:.1%} of the owned grains",
         ])

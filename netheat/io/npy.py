@@ -27,7 +27,15 @@ _REQUIRED = ("id", "x", "y", "z", "radius")
 
 
 def format_npy(packing) -> bytes:
-    """The bytes of the ``.npy`` file of ``packing`` (rows in the packing's order)."""
+    """The bytes of the ``.npy`` file of ``packing`` (rows in the packing's order).
+
+    Examples
+    --------
+    >>> import netheat as nh
+    >>> data = format_npy(nh.gallery.chain(2, 1e-3))
+    >>> data[:6], len(data) % 64 == 48 * 2 % 64
+    (b'\\x93NUMPY', True)
+    """
     rows = np.empty(packing.n_grains, DTYPE)
     rows["id"], rows["type"] = packing.ids, packing.types
     for a, name in enumerate("xyz"):
@@ -118,6 +126,13 @@ def read_npy(path, max_overlap=None):
         A file that is not a ``.npy`` of grain rows, a missing field, a truncated file, a missing sidecar (the box
         is there) or one written for another version of the file, and grains that fail :class:`~netheat.Packing`
         validation (with their ids).
+
+    Examples
+    --------
+    >>> import tempfile, os, netheat as nh
+    >>> p = write_npy(nh.gallery.cylinder_bed(50, seed=1), os.path.join(tempfile.mkdtemp(), "c.npy"))
+    >>> read_npy(p).container is not None
+    True
     """
     try:
         with open(path, "rb") as fh:
