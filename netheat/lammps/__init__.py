@@ -19,7 +19,8 @@ Importing ``netheat.lammps`` loads ``libmpi.so.12`` of the mpich wheel with ``RT
 (:func:`load_libmpi`), so the ``lammps`` module itself works after it without ``LD_LIBRARY_PATH``:
 ``import netheat.lammps, lammps; lammps.lammps()``. If libmpi cannot be found the import still succeeds (the
 rest of netheat does not need it), and creating a :class:`Lammps` raises a :class:`LammpsError` that says where
-it looked.
+it looked. In a process started by Open MPI's ``mpiexec`` (the PETSc engine's), the import does not preload
+(:func:`~netheat.lammps.runner.preload_skipped`); a :class:`Lammps` instance still loads libmpi when created.
 
 Examples
 --------

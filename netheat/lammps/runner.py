@@ -116,13 +116,41 @@ def load_libmpi():
     raise LammpsError(_libmpi_missing(tried), command="load libmpi")
 
 
+def preload_skipped() -> str | None:
+    """Why :func:`preload_libmpi` leaves libmpi alone in this process, or None.
+
+    A process started by another MPI's launcher (Open MPI's ``mpiexec`` sets ``OMPI_COMM_WORLD_SIZE``), such as
+    ``mpiexec -n N netheat keff ... --engine petsc`` with petsc4py on Open MPI, must not get the mpich wheel's
+    ``libmpi.so.12`` with RTLD_GLOBAL: its symbols would take over that MPI's ``MPI_Init``. So one environment can
+    hold the lammps and mpich wheels and the PETSc engine. ``NETHEAT_LIBMPI_PRELOAD=0`` skips the preload
+    anywhere, ``=1`` forces it. A :class:`Lammps` instance still loads libmpi when it is created.
+
+    Examples
+    --------
+    >>> import os
+    >>> preload_skipped() is None or "OMPI_COMM_WORLD_SIZE" in os.environ or "NETHEAT_LIBMPI_PRELOAD" in os.environ
+    True
+    """
+    forced = os.environ.get("NETHEAT_LIBMPI_PRELOAD")
+    if forced == "1":
+        return None
+    if forced == "0":
+        return "NETHEAT_LIBMPI_PRELOAD=0"
+    if "OMPI_COMM_WORLD_SIZE" in os.environ:
+        return "started by Open MPI's mpiexec (OMPI_COMM_WORLD_SIZE is set)"
+    return None
+
+
 def preload_libmpi():
     """:func:`load_libmpi` at ``import netheat.lammps``; on failure keep the error instead of raising it.
 
     The import must not fail on a machine without the mpich wheel (the rest of netheat works there); the kept
-    error is raised when a :class:`Lammps` instance is created. Returns the path, or None.
+    error is raised when a :class:`Lammps` instance is created. Returns the path, or None. Skipped where
+    :func:`preload_skipped` says why.
     """
     global _LIBMPI_ERROR
+    if preload_skipped():
+        return None
     try:
         path = load_libmpi()
     except LammpsError as exc:
