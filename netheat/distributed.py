@@ -57,12 +57,15 @@ from .result import Result
 PRECONDITIONERS = {"auto": "hypre", "rs": "hypre", "sa": "gamg", "jacobi-cg": "jacobi"}
 
 #: BoomerAMG options set unless PETSC_OPTIONS names them: HMIS coarsening and extended+i interpolation truncated to
-#: 4 entries per row with strength threshold 0.5, the hypre manual's advice for 3-D diffusion problems. On a
-#: 1e6-grain bed (2 ranks; benchmarks/petsc_scaling.md) they cut the set-up from 9.7 s to 3.2 s and the solve from
-#: 4.3 s to 1.5 s against PETSc's defaults (Falgout coarsening, classical interpolation, threshold 0.25),
-#: at 6 CG iterations instead of 5.
+#: 4 entries per row with strength threshold 0.5, and one level of aggressive coarsening: the hypre manual's
+#: advice for 3-D diffusion problems. On a 968000-grain bed against PETSc's defaults (Falgout coarsening,
+#: classical interpolation, threshold 0.25), the first four took a 2-rank set-up from 9.7 s to 3.2 s and the
+#: solve from 4.3 s to 1.5 s (6 CG iterations instead of 5). Aggressive coarsening then took the set-up from
+#: 3.5 s to 1.5 s (2 ranks) and from 5.2 s to 2.2 s (1 rank), with 11 iterations at the same solve time and 5-7 %
+#: less memory.
 HYPRE_OPTIONS = {"pc_hypre_boomeramg_coarsen_type": "HMIS", "pc_hypre_boomeramg_interp_type": "ext+i",
-                 "pc_hypre_boomeramg_strong_threshold": "0.5", "pc_hypre_boomeramg_P_max": "4"}
+                 "pc_hypre_boomeramg_strong_threshold": "0.5", "pc_hypre_boomeramg_P_max": "4",
+                 "pc_hypre_boomeramg_agg_nl": "1"}
 
 #: Accepted true relative residual, in units of tol (the serial AMG solvers' slack, netheat.solvers).
 RESIDUAL_SLACK = 10.0
