@@ -45,7 +45,8 @@ from .io import read_packing, sniff_format
 from .io._common import grain_lines
 from .io.dump_parts import read_dump_part
 from .io.npy import read_npy_part
-from .keff import DEFAULT_TOL, check_delta_T, linear_start, unit_heat, walled_summary_head
+from .keff import (DEFAULT_TOL, bin_sums, check_delta_T, fit_bin_sums, gradient_bins, linear_start, unit_heat,
+                   walled_summary_head)
 from .materials import Gas, Mixture, Solid
 from .packing import MAX_COORDINATE, Packing, axis_index
 from .pathways import pathway_shares
@@ -477,7 +478,7 @@ def _duplicate_ids(comm, part, path):
     dest = part.ids % size
     order = np.argsort(dest, kind="stable")
     cuts = np.searchsorted(dest[order], np.arange(size + 1))
-    lines = part.lines if part.lines is not None else np.full(part.n, -1, np.int64)
+    lines = part.line_numbers()
     got = comm.alltoall([(part.ids[order[cuts[r]:cuts[r + 1]]], lines[order[cuts[r]:cuts[r + 1]]])
                          for r in range(size)])
     ids = np.concatenate([g[0] for g in got])
@@ -548,8 +549,7 @@ def piece_from_part(comm, part, axis="z", grid=None) -> Piece:
     order = np.argsort(dest, kind="stable")
     src, dest = src[order], dest[order]
     bounds = np.searchsorted(dest, np.arange(size + 1))
-    lines = part.lines if part.lines is not None else np.full(part.n, -1, np.int64)
-    ints = np.column_stack([part.first_row + np.arange(part.n), part.ids, types, lines])
+    ints = np.column_stack([part.first_row + np.arange(part.n), part.ids, types, part.line_numbers()])
     flts = np.column_stack([part.positions, part.radii])
     got = comm.alltoall([(ints[src[bounds[r]:bounds[r + 1]]], flts[src[bounds[r]:bounds[r + 1]]])
                          for r in range(size)])
@@ -1154,22 +1154,13 @@ def distributed_gradient_fit(comm, z, T, bin_width: float, lo: float) -> float:
     >>> round(distributed_gradient_fit(SelfComm(), z, 2 * z, 1.0, 0.0), 12)
     2.0
     """
-    z, T = np.asarray(z, np.float64), np.asarray(T, np.float64)
-    ok = np.isfinite(T)
-    z, T = z[ok], T[ok]
-    k = np.floor((z - lo) / bin_width).astype(np.int64)
+    k, z, T = gradient_bins(z, T, bin_width, lo)
     k_lo = allreduce(comm, int(k.min()) if k.size else np.iinfo(np.int64).max, "min")
     k_hi = allreduce(comm, int(k.max()) if k.size else np.iinfo(np.int64).min, "max")
     if k_hi < k_lo:
         return float("nan")
-    nb = k_hi - k_lo + 1
-    k -= k_lo
-    sums = allreduce(comm, np.stack([np.bincount(k, minlength=nb).astype(np.float64),
-                                     np.bincount(k, z, nb), np.bincount(k, T, nb)]))
-    cnt = sums[0]
-    occ = cnt > 0
-    zm, Tm = (sums[1] / np.maximum(cnt, 1))[occ], (sums[2] / np.maximum(cnt, 1))[occ]
-    slope = float(np.polyfit(zm, Tm, 1)[0]) if zm.size >= 2 else float("nan")
+    sums = allreduce(comm, bin_sums(k - k_lo, z, T, k_hi - k_lo + 1))
+    slope = fit_bin_sums(sums)[0]
     return comm.bcast(slope, root=0)  # one value on every rank, whatever the reductions' rounding
 
 

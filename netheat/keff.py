@@ -271,16 +271,40 @@ def gradient_fit(positions_axis, temperature, bin_width: float, lo: float):
     >>> round(gradient_fit(z, T, 1.0, 0.0)[0], 12)
     2.0
     """
+    k, z, T = gradient_bins(positions_axis, temperature, bin_width, lo)
+    return fit_bin_sums(bin_sums(k - (k.min() if k.size else 0), z, T))
+
+
+def gradient_bins(positions_axis, temperature, bin_width: float, lo: float):
+    """(M26) (bin index, position, temperature) of the grains with a finite temperature; bins are ``bin_width``
+    wide from ``lo`` (the index is not shifted to start at 0).
+
+    Examples
+    --------
+    >>> gradient_bins([0.5, 1.5, 2.5], [1.0, np.nan, 5.0], 1.0, 0.0)[0].tolist()
+    [0, 2]
+    """
     z = np.asarray(positions_axis, dtype=np.float64)
     T = np.asarray(temperature, dtype=np.float64)
     ok = np.isfinite(T)
     z, T = z[ok], T[ok]
-    k = np.floor((z - lo) / bin_width).astype(np.int64)
-    k -= k.min() if k.size else 0
-    cnt = np.bincount(k)
+    return np.floor((z - lo) / bin_width).astype(np.int64), z, T
+
+
+def bin_sums(k, z, T, n_bins: int = 0) -> np.ndarray:
+    """(3, n) grain count, sum of positions and sum of temperatures per bin (``k`` >= 0; at least ``n_bins``
+    bins): the sums that ranks add before :func:`fit_bin_sums`."""
+    return np.stack([np.bincount(k, minlength=n_bins).astype(np.float64), np.bincount(k, z, n_bins),
+                     np.bincount(k, T, n_bins)])
+
+
+def fit_bin_sums(sums):
+    """(M26) the slope of bin-mean temperature against bin-mean position from :func:`bin_sums` [K/m], with the
+    means of the occupied bins: (slope (NaN with fewer than two occupied bins), z_mean, T_mean)."""
+    cnt = sums[0]
     occ = cnt > 0
-    zm = (np.bincount(k, z) / np.maximum(cnt, 1))[occ]
-    Tm = (np.bincount(k, T) / np.maximum(cnt, 1))[occ]
+    zm = (sums[1] / np.maximum(cnt, 1))[occ]
+    Tm = (sums[2] / np.maximum(cnt, 1))[occ]
     if zm.size < 2:
         return float("nan"), zm, Tm
     return float(np.polyfit(zm, Tm, 1)[0]), zm, Tm
@@ -583,4 +607,5 @@ def solve_scene(packing: Packing, model: ContactModel, axis="z", walls: str = "b
 
 
 __all__ = ["walled_conductivity", "walled_from_units", "warm_start", "linear_start", "grain_aggregates", "energy_rescale",
-           "check_delta_T", "solve_scene", "KeffResult", "gradient_fit", "grain_heat", "unit_heat", "grain_flow"]
+           "check_delta_T", "solve_scene", "KeffResult", "gradient_fit", "gradient_bins", "bin_sums", "fit_bin_sums",
+           "grain_heat", "unit_heat", "grain_flow"]

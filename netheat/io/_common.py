@@ -163,6 +163,20 @@ def crc32_combine(crc1: int, crc2: int, len2: int) -> int:
     return crc1 ^ crc2
 
 
+def combined_crc(parts) -> int:
+    """The CRC-32 of consecutive parts of a file from each part's (CRC-32, length), in file order.
+
+    Examples
+    --------
+    >>> combined_crc([(zlib.crc32(b"ab"), 2), (zlib.crc32(b"cde"), 3)]) == zlib.crc32(b"abcde")
+    True
+    """
+    crc = 0
+    for part_crc, length in parts:
+        crc = crc32_combine(crc, part_crc, length)
+    return crc
+
+
 def sidecar_dict(packing, data: bytes | None = None, box: bool = False) -> dict:
     """What the sidecar stores: everything a packing file format cannot hold (with ``box``, the box too), and the
     signature of ``data``."""
@@ -186,15 +200,28 @@ def sidecar_dict(packing, data: bytes | None = None, box: bool = False) -> dict:
     return d
 
 
-def read_bytes(path):
-    """A packing file's bytes and its text (UTF-8); a missing or unreadable file is an InputError."""
+def open_packing(path):
+    """A packing file opened for binary reading; a missing or unreadable file is an InputError."""
     try:
-        with open(path, "rb") as fh:
-            raw = fh.read()
+        return open(path, "rb")
     except FileNotFoundError:
         raise InputError("no such file", field="path", path=path) from None
     except OSError as exc:
         raise InputError(f"cannot read: {exc}", field="path", path=path) from None
+
+
+def read_raw(path) -> bytes:
+    """A packing file's bytes; a missing or unreadable file is an InputError."""
+    with open_packing(path) as fh:
+        try:
+            return fh.read()
+        except OSError as exc:
+            raise InputError(f"cannot read: {exc}", field="path", path=path) from None
+
+
+def read_bytes(path):
+    """A packing file's bytes and its text (UTF-8); a missing or unreadable file is an InputError."""
+    raw = read_raw(path)
     try:
         return raw, raw.decode("utf-8")
     except UnicodeDecodeError as exc:

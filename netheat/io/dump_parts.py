@@ -22,7 +22,7 @@ import numpy as np
 from .._mpi import collective
 from ..errors import InputError
 from ..packing import Box
-from ._common import crc32_combine, read_sidecar
+from ._common import combined_crc, open_packing, read_sidecar
 from ._table import parse_table, row_line
 from .lammps_dump import _atoms_where, _grains, _group_frames, _Item, _packing_options, _parse_header, \
     _pick_frame
@@ -74,6 +74,10 @@ class DumpPart:
     def n(self) -> int:
         return int(self.ids.shape[0])
 
+    def line_numbers(self) -> np.ndarray:
+        """The file line of each row, or -1 for each row of a file without lines (binary)."""
+        return self.lines if self.lines is not None else np.full(self.n, -1, np.int64)
+
 
 class _FileText:
     """Slices of a file's text by byte offset, read on demand (the small header items of a dump)."""
@@ -86,20 +90,11 @@ class _FileText:
         return self.fh.read(max(0, s.stop - s.start)).decode("utf-8")
 
 
-def _open(path):
-    try:
-        return open(path, "rb")
-    except FileNotFoundError:
-        raise InputError("no such file", field="path", path=path) from None
-    except OSError as exc:
-        raise InputError(f"cannot read: {exc}", field="path", path=path) from None
-
-
 def _scan(path, start: int, stop: int) -> dict:
     """CRC-32, newlines and ``ITEM:`` line offsets of the bytes [start, stop) of a file, and the first byte
     there that is not UTF-8 (if any), reading :data:`BLOCK` bytes at a time."""
     crc, nl, items, bad = 0, 0, [], None
-    with _open(path) as fh:
+    with open_packing(path) as fh:
         pos = start
         while pos < stop:
             end = min(pos + BLOCK, stop)
@@ -143,7 +138,7 @@ def _first_non_utf8(body: bytes, tail: bytes, offset: int):
 def _items(path, offsets, size: int) -> list:
     """The _Item of every ``ITEM:`` line (file offset, 1-based line) of a file of ``size`` bytes."""
     out = []
-    with _open(path) as fh:
+    with open_packing(path) as fh:
         for k, (at, line) in enumerate(offsets):
             fh.seek(at)
             head = fh.read(min(1 << 16, size - at))
@@ -216,7 +211,7 @@ def read_dump_part(path, comm, frame: int = -1, max_overlap=None, sidecar: bool 
     path_s = str(path)
 
     def scan():
-        with _open(path) as fh:
+        with open_packing(path) as fh:
             fh.seek(0, 2)
             total = fh.tell()
         return total, _scan(path, rank * total // size, (rank + 1) * total // size)
@@ -236,7 +231,7 @@ def read_dump_part(path, comm, frame: int = -1, max_overlap=None, sidecar: bool 
         if not frames:
             raise InputError("not a LAMMPS dump: no 'ITEM: TIMESTEP' line", field="format", path=path, line=1)
         k = _pick_frame(frames, frame, path)
-        with _open(path) as fh:
+        with open_packing(path) as fh:
             step, n, bounds, periodic, at, tilt = _parse_header(_FileText(fh), frames[k], path, k)
             lo_b, hi_b = at.start, at.end
             s = _line_start(fh, lo_b + rank * (hi_b - lo_b) // size, lo_b, hi_b)
@@ -271,7 +266,7 @@ def read_dump_part(path, comm, frame: int = -1, max_overlap=None, sidecar: bool 
                              f"({'extra lines' if n_rows > n else 'truncated file?'})", field="rows",
                              value=n_rows, path=path, line=line)
         ids, types, pos, radii, box = _grains(tab, at, bounds, periodic, tilt, path, k, fr["BOX BOUNDS"].line)
-        sig = {"bytes": total, "crc32": _combined_crc(parts)}
+        sig = {"bytes": total, "crc32": combined_crc((p["crc"], p["bytes"]) for p in parts)}
         side = (read_sidecar(path, signature=sig) if sidecar else None) or {}
         opts = _packing_options(side, periodic, fr["BOX BOUNDS"], step, max_overlap, path)
         nb = np.array([i for i, ln in enumerate(lines) if ln.strip()], np.int64)
@@ -279,13 +274,6 @@ def read_dump_part(path, comm, frame: int = -1, max_overlap=None, sidecar: bool 
 
     ids, types, pos, radii, box, opts, row_lines = collective(comm, grains)
     return DumpPart(path_s, k, step, n, first_row, ids, types, pos, radii, row_lines, box, opts, at.line, nbytes)
-
-
-def _combined_crc(parts) -> int:
-    crc = 0
-    for p in parts:
-        crc = crc32_combine(crc, p["crc"], p["bytes"])
-    return crc
 
 
 __all__ = ["read_dump_part", "DumpPart", "BLOCK"]

@@ -18,7 +18,7 @@ import numpy as np
 from .._mpi import collective
 from ..errors import InputError
 from ..packing import Box, Packing
-from ._common import crc32_combine, read_sidecar, sidecar_path, write_pair
+from ._common import combined_crc, open_packing, read_raw, read_sidecar, sidecar_path, write_pair
 from .dump_parts import DumpPart
 
 #: The fields of a row; ``type`` may be absent (all 1), extra fields are ignored.
@@ -134,13 +134,7 @@ def read_npy(path, max_overlap=None):
     >>> read_npy(p).container is not None
     True
     """
-    try:
-        with open(path, "rb") as fh:
-            data = fh.read()
-    except FileNotFoundError:
-        raise InputError("no such file", field="path", path=path) from None
-    except OSError as exc:
-        raise InputError(f"cannot read: {exc}", field="path", path=path) from None
+    data = read_raw(path)
     fh = io.BytesIO(data)
     dtype, n, head = _header(fh, path)
     _check_size(len(data), head, n, dtype.itemsize, path)
@@ -168,13 +162,7 @@ def read_npy_part(path, comm, max_overlap=None):
     rank, size = comm.rank, comm.size
 
     def read():
-        try:
-            fh = open(path, "rb")
-        except FileNotFoundError:
-            raise InputError("no such file", field="path", path=path) from None
-        except OSError as exc:
-            raise InputError(f"cannot read: {exc}", field="path", path=path) from None
-        with fh:
+        with open_packing(path) as fh:
             dtype, n, head = _header(fh, path)
             fh.seek(0, 2)
             total = fh.tell()
@@ -192,10 +180,7 @@ def read_npy_part(path, comm, max_overlap=None):
     parts = comm.allgather((crc, nbytes))
 
     def finish():
-        c = 0
-        for pc, pn in parts:
-            c = crc32_combine(c, pc, pn)
-        side = read_sidecar(path, signature={"bytes": total, "crc32": c}) or {}
+        side = read_sidecar(path, signature={"bytes": total, "crc32": combined_crc(parts)}) or {}
         box = _box(side, path)
         ids, types, pos, rad = _fields(rows, path)
         return box, _options(side, max_overlap), ids, types, pos, rad
